@@ -1,0 +1,3 @@
+add_executable(piezoshell piezoshell.c)
+target_link_libraries(piezoshell PRIVATE pz_core pz_warnings)
+target_compile_definitions(piezoshell PRIVATE _GNU_SOURCE)

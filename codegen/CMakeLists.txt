@@ -1,0 +1,1 @@
+# The codegen module: not built yet (see its issue).

@@ -1,0 +1,11 @@
+add_library(pz_core
+  src/ctx.c
+  src/dense.c
+  # core-io: src/mm.c   core-yaml: src/yaml.c src/case.c   core-stage: src/hash.c src/stage.c src/pipeline.c
+  )
+add_library(piezoshell::core ALIAS pz_core)
+target_include_directories(pz_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_definitions(pz_core PRIVATE PZ_VERSION="${PROJECT_VERSION}" _GNU_SOURCE)
+target_link_libraries(pz_core
+  PUBLIC LAPACKE::LAPACKE m
+  PRIVATE pz_warnings PkgConfig::YAML PkgConfig::XXHASH SuiteSparse::CHOLMOD)

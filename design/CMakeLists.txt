@@ -1,0 +1,1 @@
+# The design module: not built yet (see its issue).

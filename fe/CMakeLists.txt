@@ -1,0 +1,1 @@
+# The fe module: not built yet (see its issue).

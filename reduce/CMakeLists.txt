@@ -1,0 +1,1 @@
+# The reduce module: not built yet (see its issue).

@@ -1,0 +1,1 @@
+# The runtime module: not built yet (see its issue).
