@@ -1,0 +1,68 @@
+# piezoshell: the two commands of the README are `make` and `make test`.
+#   make            check/install dependencies, build, run the default case
+#   make test       build and run every test not labelled `long`
+#   make test-long  the `long` tests
+#   make sanitize   build in build-asan with ASan+UBSan and run the tests
+#   make deploy | paper | bench | fuzz   (see each target)
+BUILD    ?= build
+ASAN     ?= build-asan
+CASE     ?= meshes/funnel/funnel.yaml
+OUT      ?=
+JOBS     ?= $(shell nproc 2>/dev/null || echo 2)
+PZ       := $(BUILD)/bin/piezoshell
+CTEST_ENV := OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1
+
+.PHONY: all deps build pipeline test test-long sanitize deploy paper bench fuzz clean
+
+all: build pipeline
+
+deps:
+	@if ! scripts/install-deps.sh --check >/dev/null; then \
+	  if [ "$$(id -u)" = 0 ]; then scripts/install-deps.sh; \
+	  else scripts/install-deps.sh --check; echo "run this once, then make again:"; \
+	       scripts/install-deps.sh --print; exit 1; fi; fi
+
+$(BUILD)/build.ninja: | deps
+	cmake -S . -B $(BUILD) -G Ninja
+
+build: deps $(BUILD)/build.ninja
+	cmake --build $(BUILD) -j $(JOBS)
+
+pipeline: build
+	@if [ ! -f "$(CASE)" ]; then \
+	  echo "make: the case $(CASE) does not exist yet (the funnel arrives with the fe issue); no stage run."; \
+	  echo "make: built $(PZ); try '$(PZ) --help'."; \
+	else \
+	  $(PZ) run $(CASE) $(if $(OUT),-o $(OUT)) && \
+	  echo "make: results are in $(if $(OUT),$(OUT),out/$$(basename $(CASE) .yaml))/ (see docs/artifacts.md)"; \
+	fi
+
+test: build
+	cd $(BUILD) && $(CTEST_ENV) ctest -LE long --output-on-failure -j $(JOBS)
+
+test-long: build
+	cd $(BUILD) && $(CTEST_ENV) ctest -L long --output-on-failure
+
+sanitize: deps
+	cmake -S . -B $(ASAN) -G Ninja -DPIEZOSHELL_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug
+	cmake --build $(ASAN) -j $(JOBS)
+	cd $(ASAN) && $(CTEST_ENV) ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest -LE long --output-on-failure -j $(JOBS)
+
+deploy: build
+	@if [ -f runtime/targets/cortexm/Makefile ]; then $(MAKE) -C runtime/targets/cortexm BUILD=$(abspath $(BUILD)); \
+	else echo "make deploy: the Cortex-M harness is not built yet (issue 6)"; exit 2; fi
+
+paper: build
+	@if [ -x scripts/paper.sh ]; then scripts/paper.sh $(PZ); \
+	else echo "make paper: the paper's experiments are not built yet (issues 5 and 7)"; exit 2; fi
+
+bench: build
+	@if [ -x scripts/bench.sh ]; then scripts/bench.sh $(PZ); \
+	else echo "make bench: no benchmark is built yet (issues 3-7)"; exit 2; fi
+
+fuzz:
+	@echo "make fuzz: the fuzz targets are not built yet (issue 9)"; exit 2
+
+clean:
+	rm -rf $(BUILD) $(ASAN)
