@@ -1,5 +1,11 @@
 # The piezoshell command.  Each module that is built contributes its stage;
 # PZ_HAVE_<MODULE> tells cli/stages.c which ones exist.
+# Until core's YAML, case and stage sources are all in the build, the
+# command is not built (it needs them to link).
+if(NOT PZ_CORE_COMPLETE)
+  message(STATUS "piezoshell command: core incomplete, not built")
+  return()
+endif()
 add_executable(piezoshell piezoshell.c stages.c)
 target_link_libraries(piezoshell PRIVATE pz_core pz_warnings)
 target_compile_definitions(piezoshell PRIVATE _GNU_SOURCE)

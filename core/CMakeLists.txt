@@ -9,3 +9,5 @@ target_compile_definitions(pz_core PRIVATE PZ_VERSION="${PROJECT_VERSION}" _GNU_
 target_link_libraries(pz_core
   PUBLIC LAPACKE::LAPACKE m
   PRIVATE pz_warnings PkgConfig::YAML PkgConfig::XXHASH SuiteSparse::CHOLMOD)
+# The command links the whole of core; set when every core source is listed.
+set(PZ_CORE_COMPLETE OFF PARENT_SCOPE)
