@@ -617,6 +617,265 @@ def make_model():
 
 
 # --------------------------------------------------------------------------
+# oracle/: independent reference sets for the design stage's tests
+# --------------------------------------------------------------------------
+
+ORACLE_SEED = 20261213
+
+
+def scalar_dare_closed_form(a, b, qq, r):
+    """Positive root of b^2 p^2 + (r (1 - a^2) - q b^2) p - q r = 0, the scalar
+    DARE p = a^2 p - a^2 b^2 p^2 / (r + b^2 p) + q, in 50-digit arithmetic
+    (mpmath), in the cancellation-free form."""
+    import mpmath
+    mpmath.mp.dps = 50
+    a, b, qq, r = (mpmath.mpf(x) for x in (a, b, qq, r))
+    beta = r * (1 - a * a) - qq * b * b
+    disc = mpmath.sqrt(beta * beta + 4 * b * b * qq * r)
+    if beta > 0:
+        p = 2 * qq * r / (beta + disc)
+    else:
+        p = (disc - beta) / (2 * b * b)
+    k = a * b * p / (r + b * b * p)
+    return float(p), float(k), float(a - b * k)
+
+
+def expm_modal_closed_form(w, zeta, t):
+    """e^{A t}, A = [[0, 1], [-w^2, -2 zeta w]] (a modal block of (1.6)):
+    e^{-s t} [[cos wd t + s/wd sin wd t, sin wd t / wd],
+              [-w^2/wd sin wd t, cos wd t - s/wd sin wd t]],
+    s = zeta w, wd = w sqrt(1 - zeta^2); 50-digit arithmetic (mpmath)."""
+    import mpmath
+    mpmath.mp.dps = 50
+    w, zeta, t = mpmath.mpf(w), mpmath.mpf(zeta), mpmath.mpf(t)
+    s = zeta * w
+    wd = w * mpmath.sqrt(1 - zeta * zeta)
+    e = mpmath.exp(-s * t)
+    c, sn = mpmath.cos(wd * t), mpmath.sin(wd * t)
+    return mpmath.matrix([[e * (c + s / wd * sn), e * sn / wd],
+                          [-e * w * w / wd * sn, e * (c - s / wd * sn)]])
+
+
+def mp_to_np(m):
+    return np.array([[float(m[i, j]) for j in range(m.cols)] for i in range(m.rows)])
+
+
+def make_oracle():
+    import mpmath
+    od = os.path.join(HERE, "oracle")
+    print("oracle/")
+    index = B()
+    index["source"] = q("tests/data/synthetic/generate.py oracle; scipy %s, numpy %s, mpmath %s"
+                        % (scipy.__version__, np.__version__, mpmath.__version__))
+    index["dare"] = q("P = A' P A - A' P B (R + B' P B)^-1 B' P A + Q; K = (R + B' P B)^-1 B' P A")
+    index["residual"] = q("||P - rhs(P)||_F / ||P||_F")
+    cases = B()
+
+    def wm(case, name, a, what):
+        write_mtx(os.path.join(od, case, name + ".mtx"), a, "%s: %s" % (case, what))
+
+    # (a) small random systems ------------------------------------------
+    rng = np.random.default_rng(ORACLE_SEED)
+    dims = [(4, 1), (5, 2), (6, 3), (7, 1), (8, 2)]
+    for i, (n, m) in enumerate(dims):
+        name = "random%d" % (i + 1)
+        A = rng.standard_normal((n, n))
+        A *= 1.1 / radius(A)                 # spectral radius 1.1: open-loop unstable
+        Bm = rng.standard_normal((n, m))
+        G = rng.standard_normal((n, n))
+        Q = G @ G.T / n + 0.1 * np.eye(n)
+        H = rng.standard_normal((m, m))
+        R = H @ H.T / m + 0.5 * np.eye(m)
+        P = sla.solve_discrete_are(A, Bm, Q, R)
+        K = lq_gain(A, Bm, R, P)
+        res = dare_relres(A, Bm, Q, R, P)
+        rho = radius(A - Bm @ K)
+        Ps, _it = sda(A, Bm, Q, R)
+        agree = float(np.linalg.norm(lq_gain(A, Bm, R, Ps) - K) / np.linalg.norm(K))
+        print("    %s n=%d m=%d: relres %.3g, cond(P) %.3g, radius %.6f, SDA gain agreement %.2g"
+              % (name, n, m, res, np.linalg.cond(P), rho, agree))
+        check(res < 1e-12 and rho < 1.0 and agree < 1e-11, "%s solved and stabilized" % name)
+        for nm, a, wh in (("A", A, "A (n x n), spectral radius 1.1"), ("B", Bm, "B (n x m)"),
+                          ("Q", Q, "Q (SPD)"), ("R", R, "R (SPD)"),
+                          ("P", P, "P, scipy solve_discrete_are"),
+                          ("K", K, "K = (R + B'PB)^-1 B'PA")):
+            wm(name, nm, a, wh)
+        cases[name] = {"kind": "random", "n": n, "m": m, "files": ["A", "B", "Q", "R", "P", "K"],
+                       "residual": res, "cond": float(np.linalg.cond(P)), "spectral_radius": rho,
+                       "sda_gain_agreement": agree}
+
+    # (b) scalar DARE with its closed form ------------------------------
+    for name, (a, b, qq, r) in (("scalar1", (1.05, 0.5, 2.0, 0.3)),
+                                ("scalar2", (0.9995, 0.01, 1.0, 10.0))):
+        p, k, acl = scalar_dare_closed_form(a, b, qq, r)
+        ps = float(sla.solve_discrete_are(np.array([[a]]), np.array([[b]]),
+                                          np.array([[qq]]), np.array([[r]]))[0, 0])
+        rel = abs(ps - p) / p
+        print("    %s: p = %.17g (closed form), scipy rel. diff %.2g" % (name, p, rel))
+        check(rel < 1e-12, "%s: scipy agrees with the closed form" % name)
+        for nm, v in (("A", a), ("B", b), ("Q", qq), ("R", r), ("P", p), ("K", k)):
+            wm(name, nm, np.array([[v]]), nm + (" (closed form, 50 digits, rounded)"
+                                                if nm in ("P", "K") else ""))
+        cases[name] = {"kind": "scalar", "a": a, "b": b, "q": qq, "r": r, "p": p, "k": k,
+                       "a_cl": acl, "scipy_rel_diff": rel,
+                       "files": ["A", "B", "Q", "R", "P", "K"]}
+
+    # (c) modal model, closed-loop radius above 0.999 -------------------
+    fm, zm, Tm = [9.5, 60.0], [0.01, 0.01], 1.0e-4
+    w = 2.0 * np.pi * np.array(fm)
+    Am = np.block([[np.zeros((2, 2)), np.eye(2)],
+                   [-np.diag(w ** 2), -np.diag(2.0 * np.array(zm) * w)]])
+    Bc_ = np.array([[0.0], [0.0], [0.04], [-0.03]])
+    Phi_m, Gam_m = zoh(Am, Bc_, Tm)
+    Qm = np.diag(np.concatenate([w ** 2, [1.0, 1.0]]))   # potential + kinetic energy
+    Rm = np.array([[1.0e-4]])
+    P = sla.solve_discrete_are(Phi_m, Gam_m, Qm, Rm)
+    K = lq_gain(Phi_m, Gam_m, Rm, P)
+    res = dare_relres(Phi_m, Gam_m, Qm, Rm, P)
+    rho = radius(Phi_m - Gam_m @ K)
+    rho_ol = radius(Phi_m)
+    Ps, _it = sda(Phi_m, Gam_m, Qm, Rm)
+    agree = float(np.linalg.norm(lq_gain(Phi_m, Gam_m, Rm, Ps) - K) / np.linalg.norm(K))
+    print("    modal: relres %.3g, cond(P) %.3g, radius open %.7f closed %.7f, SDA agreement %.2g"
+          % (res, np.linalg.cond(P), rho_ol, rho, agree))
+    check(res < 1e-12 and 0.999 < rho < rho_ol and agree < 1e-9,
+          "modal: solved, closed-loop radius in (0.999, open-loop radius)")
+    for nm, a, wh in (("A", Phi_m, "Phi = e^{A_c T}, modes 9.5 and 60 Hz, zeta 0.01, T = 0.1 ms"),
+                      ("B", Gam_m, "Gamma (ZOH of [0; 0; 0.04; -0.03])"),
+                      ("Q", Qm, "Q = diag(w1^2, w2^2, 1, 1) (energy)"), ("R", Rm, "R = 1e-4"),
+                      ("P", P, "P, scipy solve_discrete_are"), ("K", K, "K")):
+        wm("modal", nm, a, wh)
+    cases["modal"] = {"kind": "modal", "freq_hz": fm, "zeta": zm, "T": Tm, "n": 4, "m": 1,
+                      "files": ["A", "B", "Q", "R", "P", "K"], "residual": res,
+                      "cond": float(np.linalg.cond(P)), "spectral_radius_open": rho_ol,
+                      "spectral_radius": rho, "sda_gain_agreement": agree}
+
+    # (d) three-tone design with the companion form (2.4) ---------------
+    design, _truth = build_models()
+    A, Bm, Em, C, _Cm = modal_ss(design["freq"], design["zeta"], design["bz"], design["cz"],
+                                 design["ez"], design["cm"])
+    Bu = Bm[:, [ACT.index(ACT_USED)]]
+    Cy = C[[SEN.index(SEN_USED)], :]
+    Phi, GE = zoh(A, np.hstack([Bu, Em]), T)    # the same call as design/: same bits
+    Gam = GE[:, [0]]
+    Pa, Ga, dco = companion_im(F3, T)
+    Phid, Gamd = design_model(Phi, Gam, Cy, Pa, Ga)
+    Q = np.eye(12)
+    R = np.array([[R_LQ]])
+    P = sla.solve_discrete_are(Phid, Gamd, Q, R)
+    L = lq_gain(Phid, Gamd, R, P)
+    res = dare_relres(Phid, Gamd, Q, R, P)
+    condp = float(np.linalg.cond(P))
+    rho = radius(Phid - Gamd @ L)
+    cost_p = float(np.trace(P))
+    cost_l, Xl = lq_cost(Phid, Gamd, Q, R, L)
+    Acl_ = Phid - Gamd @ L
+    lyap_res = float(np.linalg.norm(Acl_.T @ Xl @ Acl_ + Q + L.T @ R @ L - Xl, "fro")
+                     / np.linalg.norm(Xl, "fro"))
+    Ps, sit = sda(Phid, Gamd, Q, R)
+    Ls = lq_gain(Phid, Gamd, R, Ps)
+    res_s = dare_relres(Phid, Gamd, Q, R, Ps)
+    cost_ls, _X = lq_cost(Phid, Gamd, Q, R, Ls)
+    agree = float(np.linalg.norm(Ls - L) / np.linalg.norm(L))
+    roots = np.roots(np.concatenate([[1.0], dco]))
+    root_err = max(float(np.min(np.abs(roots - np.exp(s * 1j * 2 * np.pi * f * T))))
+                   for f in F3 for s in (1, -1))
+    print("      Lyapunov residual of the cost %.2g" % lyap_res)
+    print("    companion: relres %.3g, cond(P) %.3g, ||P||_F %.3g, radius %.9f"
+          % (res, condp, np.linalg.norm(P, "fro"), rho))
+    print("      trace(P) %.10g, cost of L (Lyapunov) %.10g; SDA: relres %.3g, cost %.10g, "
+          "gain rel. diff %.2g; roots of delta off the tones by %.2g"
+          % (cost_p, cost_l, res_s, cost_ls, agree, root_err))
+    check(rho < 1.0, "companion design stabilizes")
+    check(res < 1e-3, "companion design: scipy residual small enough to be a reference")
+    for nm, a, wh in (("Phi", Phi, "Phi (2.2), synthetic model, T = 1 ms"),
+                      ("Gamma", Gam, "Gamma (2.2), A2R"), ("C", Cy, "C, row S2L"),
+                      ("delta", dco.reshape(-1, 1), "delta_1..delta_6 of (2.3), numpy.poly"),
+                      ("Phi_a", Pa, "Phi_a companion (2.4)"), ("Gamma_a", Ga, "Gamma_a (2.4)"),
+                      ("Phi_d", Phid, "Phi_d (2.7)"), ("Gamma_d", Gamd, "Gamma_d (2.7)"),
+                      ("Q", Q, "Q = I(12)"), ("R", R, "R = 10"),
+                      ("P", P, "P, scipy solve_discrete_are (ill-conditioned)"),
+                      ("L", L, "L (2.9) from scipy's P")):
+        wm("companion", nm, a, wh)
+    cases["companion"] = {
+        "kind": "companion", "freq_hz": list(F3), "T": T, "n": 12, "m": 1,
+        "files": ["Phi", "Gamma", "C", "delta", "Phi_a", "Gamma_a", "Phi_d", "Gamma_d",
+                  "Q", "R", "P", "L"],
+        "residual": res, "cond": condp, "norm_fro": float(np.linalg.norm(P, "fro")),
+        "spectral_radius": rho, "trace_P": cost_p, "cost_of_L": cost_l,
+        "cost_lyapunov_residual": lyap_res,
+        "sda": {"iterations": sit, "residual": res_s, "cost_of_L": cost_ls,
+                "gain_rel_diff": agree},
+        "delta_root_error": root_err}
+
+    # (e) matrix exponentials with closed forms -------------------------
+    for name, (f, z, t) in (("expm_modal1", (9.573, 0.01, 1.0e-3)),
+                            ("expm_modal2", (31.439, 0.01, 0.5))):
+        wv = 2.0 * np.pi * f
+        Ab = np.array([[0.0, 1.0], [-wv ** 2, -2.0 * z * wv]])
+        # the closed form with the double-precision entries of Ab, so that the
+        # reference is e^{Ab t} of exactly the matrix stored
+        wq = mpmath.sqrt(-mpmath.mpf(Ab[1, 0]))
+        zq = -mpmath.mpf(Ab[1, 1]) / (2 * wq)
+        X = mp_to_np(expm_modal_closed_form(wq, zq, t))
+        err = float(np.max(np.abs(sla.expm(Ab * t) - X)) / np.max(np.abs(X)))
+        print("    %s: scipy expm rel. error %.2g" % (name, err))
+        check(err < 1e-12, "%s: scipy expm agrees with the closed form" % name)
+        wm(name, "A", Ab, "modal block [[0, 1], [-w^2, -2 zeta w]], f = %g Hz, zeta = %g" % (f, z))
+        wm(name, "expm", X, "e^{A t}, t = %g s, closed form in 50 digits (mpmath)" % t)
+        cases[name] = {"kind": "expm", "freq_hz": f, "zeta": z, "t": t, "files": ["A", "expm"],
+                       "scipy_rel_error": err}
+    # Van Loan 6x6: M = [[A, B], [0, 0]], e^{M T} = [[Phi, Gamma], [0, I]],
+    # Phi = blockdiag(modal closed forms) (A block diagonal after a permutation),
+    # Gamma = A^-1 (Phi - I) B, all in 50 digits.
+    fv, zv, Tv = [9.573, 60.0], [0.01, 0.02], 1.0e-3
+    wv = 2.0 * np.pi * np.array(fv)
+    Av = np.block([[np.zeros((2, 2)), np.eye(2)],
+                   [-np.diag(wv ** 2), -np.diag(2.0 * np.array(zv) * wv)]])
+    Bv = np.array([[0.0, 0.0], [0.0, 0.0], [0.04, 0.30], [-0.03, -0.22]])
+    Mv = np.zeros((6, 6))
+    Mv[:4, :4] = Av
+    Mv[:4, 4:] = Bv
+    mpmath.mp.dps = 50
+    Phq = mpmath.zeros(4, 4)
+    for i in range(2):
+        wq = mpmath.sqrt(-mpmath.mpf(Av[2 + i, i]))
+        zq = -mpmath.mpf(Av[2 + i, 2 + i]) / (2 * wq)
+        blk = expm_modal_closed_form(wq, zq, Tv)
+        idx = [i, 2 + i]
+        for a_ in range(2):
+            for b_ in range(2):
+                Phq[idx[a_], idx[b_]] = blk[a_, b_]
+    Aq = mpmath.matrix(Av.tolist())
+    Bq = mpmath.matrix(Bv.tolist())
+    rhs = (Phq - mpmath.eye(4)) * Bq
+    Gq = mpmath.zeros(4, 2)
+    for j in range(2):
+        col = mpmath.lu_solve(Aq, rhs[:, j])
+        for i in range(4):
+            Gq[i, j] = col[i]
+    Xv = np.eye(6)
+    Xv[:4, :4] = mp_to_np(Phq)
+    Xv[:4, 4:] = mp_to_np(Gq)
+    err = float(np.max(np.abs(sla.expm(Mv * Tv) - Xv)) / np.max(np.abs(Xv)))
+    errg = float(np.max(np.abs(sla.expm(Mv * Tv)[:4, 4:] - Xv[:4, 4:])) /
+                 np.max(np.abs(Xv[:4, 4:])))
+    print("    expm_vanloan: scipy expm rel. error %.2g (Gamma block %.2g)" % (err, errg))
+    check(err < 1e-12 and errg < 1e-10, "expm_vanloan: scipy expm agrees with the closed form")
+    wm("expm_vanloan", "M", Mv, "Van Loan [[A, B], [0, 0]] (6x6), modes 9.573 / 60 Hz, "
+       "zeta 0.01 / 0.02, x = [z; dz/dt]")
+    wm("expm_vanloan", "expm", Xv, "e^{M T}, T = 1 ms: [[Phi, Gamma], [0, I]], closed form "
+       "(Gamma = A^-1 (Phi - I) B), 50 digits (mpmath)")
+    cases["expm_vanloan"] = {"kind": "expm", "freq_hz": fv, "zeta": zv, "t": Tv,
+                             "files": ["M", "expm"], "scipy_rel_error": err,
+                             "scipy_rel_error_gamma": errg}
+    index["cases"] = cases
+    write_yaml(os.path.join(od, "index.yaml"), index,
+               ["oracle sets for the design stage (see oracle/README.md)",
+                "each case folder holds the .mtx files listed under files"])
+
+
+# --------------------------------------------------------------------------
 # main
 # --------------------------------------------------------------------------
 
@@ -637,8 +896,6 @@ def main(argv):
     return 0
 
 
-def make_oracle():
-    pass
 
 
 if __name__ == "__main__":

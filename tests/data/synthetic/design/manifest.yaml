@@ -6,8 +6,8 @@ inputs:
   build_id: synthetic-generate-py
   sections: {}
   overrides: []
-  files: {generate.py: "e80afdd446afb00e"}
-  upstream: {reduce: "2abaccf495db8346"}
+  files: {generate.py: "802e2af2b8411abb"}
+  upstream: {reduce: "089492881ce28bdd"}
 files:
   Ac.mtx: {xxh3: "e8085495fa8439a3", bytes: 2070}
   Bc.mtx: {xxh3: "dd33a66ba30de1db", bytes: 227}

@@ -6,7 +6,7 @@ inputs:
   build_id: synthetic-generate-py
   sections: {}
   overrides: []
-  files: {generate.py: "e80afdd446afb00e"}
+  files: {generate.py: "802e2af2b8411abb"}
   upstream: {}
 files:
   A.mtx: {xxh3: "fbbef835d54195f6", bytes: 303}
