@@ -1,1 +1,12 @@
-# The fe module: not built yet (see its issue).
+# fe: Gmsh reader, laminated MITC shell element with piezoelectric patches,
+# assembly, supports, channels, the fe stage and the static command.
+add_library(pz_fe
+  src/mesh.c
+  )
+add_library(piezoshell::fe ALIAS pz_fe)
+target_include_directories(pz_fe PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_definitions(pz_fe PRIVATE _GNU_SOURCE)
+target_link_libraries(pz_fe
+  PUBLIC pz_core
+  PRIVATE SuiteSparse::CHOLMOD LAPACKE::LAPACKE pz_warnings m)
