@@ -1,1 +1,23 @@
-# The reduce module: not built yet (see its issue).
+# The reduce stage: shift-invert Lanczos (Spectra, the project's only C++,
+# behind a C header) on a CHOLMOD factorization, inertia counts with
+# sequential MUMPS, modal damping, state space (1.6)-(1.8), truth model,
+# participation.
+find_package(MUMPS_seq REQUIRED)
+if(NOT TARGET Eigen3::Eigen OR NOT TARGET Spectra::Spectra)
+  message(FATAL_ERROR "reduce needs Eigen3 and Spectra (apt-get install libeigen3-dev libspectra-dev)")
+endif()
+add_library(pz_reduce
+  src/shifted.c
+  src/factor.c
+  src/inertia.c
+  src/lanczos.cpp
+  src/modes.c
+  )
+add_library(piezoshell::reduce ALIAS pz_reduce)
+target_include_directories(pz_reduce PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_definitions(pz_reduce PRIVATE _GNU_SOURCE)
+target_link_libraries(pz_reduce
+  PUBLIC pz_core
+  PRIVATE pz_warnings SuiteSparse::CHOLMOD LAPACKE::LAPACKE Eigen3::Eigen
+          Spectra::Spectra MUMPS::dmumps_seq)

@@ -1,0 +1,175 @@
+/* factor.c: the shift-invert operator's factorization, A = K - sigma M =
+ * L L', by CHOLMOD's supernodal Cholesky with int64 indices (cholmod_l_*).
+ *
+ * A is positive definite whenever sigma < 0 and K is positive
+ * semi-definite and M positive definite (free-free structures included), so
+ * LL' suffices; it is several times faster than the general sparse LU that
+ * Spectra's stock operator uses.  After cholmod_l_factorize the status is
+ * ALWAYS read: CHOLMOD returns TRUE on a matrix that is not positive
+ * definite, setting Common->status = CHOLMOD_NOT_POSDEF and L->minor < n.
+ * Solves use cholmod_l_solve2 with the workspace (X, Y, E) kept in the
+ * factor, so the Lanczos iteration allocates nothing per solve.
+ * Allocation: SuiteSparse is routed through the context with
+ * pz_suitesparse_install, so CHOLMOD's memory is counted and can be made to
+ * fail in tests.
+ */
+#include <string.h>
+
+#include <cholmod.h>
+
+#include "rd_internal.h"
+
+struct rd_factor {
+    pz_ctx *c;                /* context that owns the CHOLMOD memory       */
+    cholmod_common cm;        /* CHOLMOD's options, status and workspace    */
+    int started;              /* cholmod_l_start was called                 */
+    cholmod_factor *L;        /* supernodal L, A(p,p) = L L'                */
+    cholmod_dense *X, *Y, *E; /* solve2 result and workspace (reused)       */
+    int64_t n;                /* order of A                                 */
+};
+
+static int rd_cm_status(pz_ctx *c, const cholmod_common *cm, const char *what)
+{
+    if (cm->status == CHOLMOD_OUT_OF_MEMORY)
+        return PZ_ERROR(c, PZ_ERR_NOMEM, "%s: CHOLMOD ran out of memory", what);
+    return PZ_ERROR(c, PZ_ERR_INTERNAL, "%s: CHOLMOD status %d", what,
+                    cm->status);
+}
+
+static void rd_wrap(const pz_sparse *A, cholmod_sparse *S)
+{
+    memset(S, 0, sizeof *S);
+    S->nrow = (size_t)A->m;
+    S->ncol = (size_t)A->n;
+    S->nzmax = (size_t)A->p[A->n];
+    S->p = A->p;
+    S->i = A->i;
+    S->x = A->x;
+    S->stype = -1;                      /* lower triangle of a symmetric A  */
+    S->itype = CHOLMOD_LONG;
+    S->xtype = CHOLMOD_REAL;
+    S->dtype = CHOLMOD_DOUBLE;
+    S->sorted = 1;
+    S->packed = 1;
+}
+
+int rd_factor_new(pz_ctx *c, const pz_sparse *A, rd_factor **Fout,
+                  int64_t *bad_col)
+{
+    int st = PZ_OK, st0 = c->status;
+    rd_factor *F = NULL;
+    cholmod_sparse S;
+
+    *Fout = NULL;
+    if (bad_col != NULL) *bad_col = -1;
+    F = (rd_factor *)pz_calloc(c, 1, sizeof *F);
+    if (F == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    F->c = c;
+    F->n = A->n;
+    pz_suitesparse_install(c);
+    if (!cholmod_l_start(&F->cm)) {
+        st = rd_cm_status(c, &F->cm, "cholmod_l_start");
+        goto done;
+    }
+    F->started = 1;
+    F->cm.print = 0;
+    F->cm.error_handler = NULL;
+    F->cm.supernodal = CHOLMOD_SUPERNODAL;
+    F->cm.quick_return_if_not_posdef = 1;
+    rd_wrap(A, &S);
+    F->L = cholmod_l_analyze(&S, &F->cm);
+    if (F->L != NULL && c->status == PZ_ERR_NOMEM && st0 != PZ_ERR_NOMEM) {
+        /* CHOLMOD recovered from a failed allocation (another ordering):
+         * under memory pressure we stop, as the allocator test expects */
+        st = PZ_ERR_NOMEM;
+        goto done;
+    }
+    if (F->L == NULL) {
+        st = rd_cm_status(c, &F->cm, "cholmod_l_analyze");
+        goto done;
+    }
+    cholmod_l_factorize(&S, F->L, &F->cm);
+    /* TRUE is returned on a matrix that is not positive definite: the
+     * status and L->minor say so. */
+    if (F->cm.status == CHOLMOD_NOT_POSDEF || F->L->minor < (size_t)A->n) {
+        int64_t k = (int64_t)F->L->minor, j = k;
+        if (F->L->Perm != NULL && k < A->n) j = ((int64_t *)F->L->Perm)[k];
+        if (bad_col != NULL) *bad_col = j;
+        st = PZ_ERR_NUMERIC;             /* the caller words the message    */
+        goto done;
+    }
+    if (F->cm.status < CHOLMOD_OK) {
+        st = rd_cm_status(c, &F->cm, "cholmod_l_factorize");
+        goto done;
+    }
+    /* The solve workspace, allocated here (cholmod_l_solve2 reuses X, Y, E
+     * of these sizes): CHOLMOD 3.0's solve2 does not survive a failed
+     * allocation of its own workspace. */
+    F->X = cholmod_l_allocate_dense((size_t)A->n, 1, (size_t)A->n,
+                                    CHOLMOD_REAL, &F->cm);
+    F->Y = cholmod_l_allocate_dense((size_t)A->n, 1, (size_t)A->n,
+                                    CHOLMOD_REAL, &F->cm);
+    F->E = cholmod_l_allocate_dense(F->L->maxesize, 1, F->L->maxesize,
+                                    CHOLMOD_REAL, &F->cm);
+    if (F->X == NULL || F->Y == NULL || F->E == NULL ||
+        !cholmod_l_allocate_work(0, 0, 0, &F->cm)) {
+        st = rd_cm_status(c, &F->cm, "cholmod_l_allocate_dense");
+        goto done;
+    }
+    if (c->status == PZ_ERR_NOMEM && st0 != PZ_ERR_NOMEM) {
+        st = PZ_ERR_NOMEM;
+        goto done;
+    }
+    *Fout = F;
+    F = NULL;
+done:
+    rd_factor_free(c, &F);
+    return st;
+}
+
+int rd_factor_solve(rd_factor *F, const double *b, double *x, int nrhs)
+{
+    cholmod_dense B;
+    size_t nn = (size_t)F->n * (size_t)nrhs;
+
+    memset(&B, 0, sizeof B);
+    B.nrow = (size_t)F->n;
+    B.ncol = (size_t)nrhs;
+    B.nzmax = nn;
+    B.d = (size_t)F->n;
+    B.x = (void *)(uintptr_t)b;          /* CHOLMOD only reads B            */
+    B.xtype = CHOLMOD_REAL;
+    B.dtype = CHOLMOD_DOUBLE;
+    pz_suitesparse_install(F->c);
+    if (!cholmod_l_solve2(CHOLMOD_A, F->L, &B, NULL, &F->X, NULL, &F->Y,
+                          &F->E, &F->cm))
+        return rd_cm_status(F->c, &F->cm, "cholmod_l_solve2");
+    memcpy(x, F->X->x, nn * sizeof *x);
+    return PZ_OK;
+}
+
+double rd_factor_nnz(const rd_factor *F)
+{
+    if (F == NULL || F->L == NULL) return 0.0;
+    if (F->L->is_super) {
+        /* supernodal L stores xsize values (dense supernode blocks) */
+        return (double)F->L->xsize;
+    }
+    return (double)F->L->nzmax;
+}
+
+int64_t rd_factor_n(const rd_factor *F) { return F->n; }
+
+void rd_factor_free(pz_ctx *c, rd_factor **F)
+{
+    if (F == NULL || *F == NULL) return;
+    if ((*F)->started) {
+        pz_suitesparse_install(c);
+        cholmod_l_free_dense(&(*F)->X, &(*F)->cm);
+        cholmod_l_free_dense(&(*F)->Y, &(*F)->cm);
+        cholmod_l_free_dense(&(*F)->E, &(*F)->cm);
+        cholmod_l_free_factor(&(*F)->L, &(*F)->cm);
+        cholmod_l_finish(&(*F)->cm);
+    }
+    PZ_FREE(c, F);
+}

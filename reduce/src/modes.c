@@ -1,0 +1,563 @@
+/* modes.c: mode selection, inertia check, Rayleigh-Ritz and the checks of
+ * every eigenpair (see reduce/modes.h for the contract).
+ *
+ * Method (eq. 1.3-1.4 of the paper: Phi_m' M Phi_m = I, Phi_m' K Phi_m =
+ * Omega):
+ *   - A = K - sigma M, sigma < 0, is factored once (factor.c, CHOLMOD LL');
+ *   - shift-invert Lanczos (lanczos.cpp, Spectra) finds nev pairs;
+ *   - the number of eigenvalues below the count point s (the band edge, or
+ *     just above the highest mode wanted) is the number of negative pivots
+ *     of K - s M (inertia.c, MUMPS); when Lanczos found fewer, it runs again
+ *     on the operator with the found vectors deflated, for the difference;
+ *   - after each run a Rayleigh-Ritz step on all vectors found (LAPACKE
+ *     dsygvd on Phi' K Phi, Phi' M Phi) makes the set M-orthonormal and
+ *     sorts it;
+ *   - every kept pair is checked (relative residual, M-orthonormality).
+ * Workspace: K Phi and M Phi (2 n k doubles), the k x k projections, the
+ * factor of A, and Spectra's n x ncv basis.
+ * Failure modes: see rd_modes_compute in the header.
+ */
+#include <math.h>
+#include <string.h>
+#include <time.h>
+
+#include <lapacke.h>
+
+#include "reduce/modes.h"
+#include "rd_internal.h"
+
+#define RD_RIGID_RTOL 1e-12   /* |lambda| below this * max K_jj/M_jj: rigid */
+#define RD_SIGMA_FLOOR 1e-10  /* |sigma| at least this * max K_jj/M_jj       */
+#define RD_COUNT_GAP 1e-6     /* count point above the highest mode wanted  */
+
+static double rd_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+void rd_modes_opts_init(rd_modes_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    o->select = RD_SELECT_COUNT;
+    o->count = 1;
+    o->tol = 1e-8;
+    o->maxit = 1000;
+    o->max_restarts = 3;
+}
+
+void rd_modes_free(pz_ctx *c, rd_modes **modes)
+{
+    if (modes == NULL || *modes == NULL) return;
+    pz_free(c, (*modes)->number);
+    pz_free(c, (*modes)->lambda);
+    pz_free(c, (*modes)->freq_hz);
+    pz_free(c, (*modes)->resid);
+    pz_mat_free(c, &(*modes)->Phi);
+    PZ_FREE(c, modes);
+}
+
+/* Diagonal of a symmetric lower CSC (its first entry per column when that
+ * is the diagonal; rows are sorted). */
+static double rd_diag(const pz_sparse *A, int j)
+{
+    int64_t p = A->p[j];
+    return (p < A->p[j + 1] && A->i[p] == j) ? A->x[p] : 0.0;
+}
+
+/* Y = A X column by column (A symmetric lower CSC). */
+static void rd_sparse_mm(const pz_sparse *A, const pz_mat *X, pz_mat *Y)
+{
+    for (int j = 0; j < X->n; j++)
+        rd_sparse_mv(A, &PZ_AT(X, 0, j), &PZ_AT(Y, 0, j));
+}
+
+/* 1-norm of a symmetric lower CSC (max column sum of |a_ij| over the full
+ * matrix). */
+static double rd_sparse_norm1(pz_ctx *c, const pz_sparse *A)
+{
+    double *s = (double *)pz_calloc(c, (size_t)A->n, sizeof *s), m = 0.0;
+    if (s == NULL) return -1.0;
+    for (int j = 0; j < A->n; j++)
+        for (int64_t p = A->p[j]; p < A->p[j + 1]; p++) {
+            s[j] += fabs(A->x[p]);
+            if (A->i[p] != j) s[A->i[p]] += fabs(A->x[p]);
+        }
+    for (int j = 0; j < A->n; j++) m = s[j] > m ? s[j] : m;
+    pz_free(c, s);
+    return m;
+}
+
+int rd_modes_count_below(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
+                         double lambda_s, long *count)
+{
+    int st;
+    pz_sparse *A = NULL;
+    int64_t neg = -1;
+
+    *count = -1;
+    st = rd_shifted_new(c, K, M, lambda_s, &A);
+    if (st != PZ_OK) goto done;
+    st = rd_inertia_count(c, A, &neg);
+    if (st != PZ_OK) goto done;
+    *count = (long)neg;
+done:
+    rd_sparse_free(c, &A);
+    return st;
+}
+
+/* Rayleigh-Ritz on the columns of Phi (n x k): with Kr = Phi' K Phi, Mr =
+ * Phi' M Phi and Kr Q = Mr Q diag(lam), Q' Mr Q = I (dsygvd), replace Phi by
+ * Phi Q, KPhi by KPhi Q, MPhi by MPhi Q.  lam ascending (k). */
+static int rd_rayleigh_ritz(pz_ctx *c, pz_mat *Phi, pz_mat *KPhi,
+                            pz_mat *MPhi, double *lam)
+{
+    int st = PZ_OK, k = Phi->n;
+    pz_mat *Kr = NULL, *Mr = NULL, *T = NULL;
+    lapack_int info;
+
+    if (k == 0) return PZ_OK;
+    st = pz_mat_mul(c, 1, 0, Phi, KPhi, &Kr);        /* Kr = Phi' K Phi   */
+    if (st == PZ_OK) st = pz_mat_mul(c, 1, 0, Phi, MPhi, &Mr);
+    if (st != PZ_OK) goto done;
+    for (int j = 0; j < k; j++)                      /* symmetrize         */
+        for (int i = j + 1; i < k; i++) {
+            double a = 0.5 * (PZ_AT(Kr, i, j) + PZ_AT(Kr, j, i));
+            double b = 0.5 * (PZ_AT(Mr, i, j) + PZ_AT(Mr, j, i));
+            PZ_AT(Kr, i, j) = PZ_AT(Kr, j, i) = a;
+            PZ_AT(Mr, i, j) = PZ_AT(Mr, j, i) = b;
+        }
+    info = LAPACKE_dsygvd(LAPACK_COL_MAJOR, 1, 'V', 'L', k, Kr->x, k, Mr->x,
+                          k, lam);
+    if (info != 0) {
+        st = PZ_ERROR(c, PZ_ERR_NUMERIC, "Rayleigh-Ritz on %d Lanczos vectors"
+                      " failed (dsygvd info %d): the vectors are linearly"
+                      " dependent", k, (int)info);
+        goto done;
+    }
+    /* Phi <- Phi Q, and the products with it */
+    st = pz_mat_mul(c, 0, 0, Phi, Kr, &T);
+    if (st != PZ_OK) goto done;
+    memcpy(Phi->x, T->x, (size_t)Phi->m * (size_t)k * sizeof(double));
+    pz_mat_free(c, &T);
+    st = pz_mat_mul(c, 0, 0, KPhi, Kr, &T);
+    if (st != PZ_OK) goto done;
+    memcpy(KPhi->x, T->x, (size_t)Phi->m * (size_t)k * sizeof(double));
+    pz_mat_free(c, &T);
+    st = pz_mat_mul(c, 0, 0, MPhi, Kr, &T);
+    if (st != PZ_OK) goto done;
+    memcpy(MPhi->x, T->x, (size_t)Phi->m * (size_t)k * sizeof(double));
+done:
+    pz_mat_free(c, &Kr);
+    pz_mat_free(c, &Mr);
+    pz_mat_free(c, &T);
+    return st;
+}
+
+/* New n x (a->n + b->n) matrix [a b] (a may be NULL). */
+static int rd_hcat(pz_ctx *c, const pz_mat *a, const pz_mat *b, pz_mat **out)
+{
+    int na = a ? a->n : 0, st;
+    st = pz_mat_new(c, b->m, na + b->n, out);
+    if (st != PZ_OK) return st;
+    if (na > 0) memcpy((*out)->x, a->x, (size_t)a->m * (size_t)na * sizeof(double));
+    memcpy((*out)->x + (size_t)b->m * (size_t)na, b->x,
+           (size_t)b->m * (size_t)b->n * sizeof(double));
+    return PZ_OK;
+}
+
+/* Number of entries of lam[0..k) below s. */
+static int rd_below(const double *lam, int k, double s)
+{
+    int m = 0;
+    for (int i = 0; i < k; i++) m += lam[i] < s;
+    return m;
+}
+
+static int rd_check_opts(pz_ctx *c, const rd_modes_opts *o)
+{
+    if (o->select == RD_SELECT_COUNT && o->count < 1)
+        return PZ_ERROR(c, PZ_ERR_INPUT, "modes = %d: at least one mode is"
+                        " needed", o->count);
+    if (o->select == RD_SELECT_BAND && !(o->fmax_hz > 0.0 &&
+                                         isfinite(o->fmax_hz)))
+        return PZ_ERROR(c, PZ_ERR_INPUT, "fmax = %g Hz: the band edge must be"
+                        " positive", o->fmax_hz);
+    if (o->select == RD_SELECT_LIST) {
+        if (o->nlist < 1 || o->list == NULL)
+            return PZ_ERROR(c, PZ_ERR_INPUT, "mode_list is empty");
+        for (int k = 0; k < o->nlist; k++) {
+            if (o->list[k] < 1)
+                return PZ_ERROR(c, PZ_ERR_INPUT, "mode_list[%d] = %d: mode"
+                                " numbers start at 1", k, o->list[k]);
+            if (k > 0 && o->list[k] <= o->list[k - 1])
+                return PZ_ERROR(c, PZ_ERR_INPUT, "mode_list[%d] = %d: mode"
+                                " numbers must be strictly ascending", k,
+                                o->list[k]);
+        }
+    }
+    if (o->select != RD_SELECT_COUNT && o->select != RD_SELECT_BAND &&
+        o->select != RD_SELECT_LIST)
+        return PZ_ERROR(c, PZ_ERR_INTERNAL, "unknown selection %d",
+                        (int)o->select);
+    if (!(o->sigma <= 0.0) || !isfinite(o->sigma))
+        return PZ_ERROR(c, PZ_ERR_INPUT, "sigma = %g: the shift must be"
+                        " negative (K - sigma M positive definite), or 0 for"
+                        " automatic", o->sigma);
+    if (!(o->tol > 0.0 && o->tol < 1.0))
+        return PZ_ERROR(c, PZ_ERR_INPUT, "tol = %g: must be in (0, 1)",
+                        o->tol);
+    if (o->maxit < 1 || o->max_restarts < 0 || o->ncv < 0)
+        return PZ_ERROR(c, PZ_ERR_INPUT, "maxit = %d, max_restarts = %d,"
+                        " ncv = %d: out of range", o->maxit, o->max_restarts,
+                        o->ncv);
+    return PZ_OK;
+}
+
+int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
+                     const rd_modes_opts *o, rd_modes **modes)
+{
+    int st = PZ_OK, n, want = 0, need, nf = 0, r = 0, restarts = 0;
+    int warned = PZ_OK;
+    double t0 = rd_now(), t, rmin = HUGE_VAL, rmax = 0.0, sigma, lam_b = 0.0;
+    double count_shift = 0.0, knorm, mnorm;
+    long nb = 0, cnt = 0;
+    int64_t bad_col = -1;
+    pz_sparse *A = NULL;
+    rd_factor *F = NULL;
+    pz_mat *Phi = NULL, *KPhi = NULL, *MPhi = NULL, *V = NULL, *T = NULL;
+    double *lam = NULL, *lrun = NULL;
+    rd_modes *R = NULL;
+    int *keep = NULL;
+
+    *modes = NULL;
+    st = rd_sparse_check(c, K, "K");
+    if (st == PZ_OK) st = rd_sparse_check(c, M, "M");
+    if (st == PZ_OK && K->n != M->n)
+        st = PZ_ERROR(c, PZ_ERR_INPUT, "K is %d x %d but M is %d x %d", K->n,
+                      K->n, M->n, M->n);
+    if (st == PZ_OK) st = rd_check_opts(c, o);
+    if (st != PZ_OK) goto done;
+    n = K->n;
+    R = (rd_modes *)pz_calloc(c, 1, sizeof *R);
+    if (R == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    R->n = n;
+
+    /* Diagonal Rayleigh quotients e_j' K e_j / e_j' M e_j: bounds and scale */
+    for (int j = 0; j < n; j++) {
+        double kj = rd_diag(K, j), mj = rd_diag(M, j);
+        if (!(mj > 0.0)) {
+            st = PZ_ERROR(c, PZ_ERR_INPUT, "M(%d,%d) = %g: the mass matrix is"
+                          " not positive definite (a DOF without mass)",
+                          j + 1, j + 1, mj);
+            goto done;
+        }
+        if (kj < 0.0) {
+            st = PZ_ERROR(c, PZ_ERR_INPUT, "K(%d,%d) = %g < 0: the stiffness"
+                          " matrix is not positive semi-definite", j + 1,
+                          j + 1, kj);
+            goto done;
+        }
+        if (kj > 0.0 && kj / mj < rmin) rmin = kj / mj;
+        if (kj / mj > rmax) rmax = kj / mj;
+    }
+    if (!(rmax > 0.0)) {
+        st = PZ_ERROR(c, PZ_ERR_INPUT, "K has a zero diagonal: no stiffness");
+        goto done;
+    }
+
+    /* The shift */
+    if (o->select == RD_SELECT_BAND) lam_b = pow(2.0 * M_PI * o->fmax_hz, 2.0);
+    sigma = o->sigma;
+    if (sigma == 0.0) {
+        sigma = -0.01 * (o->select == RD_SELECT_BAND ? lam_b : rmin);
+        if (-sigma < RD_SIGMA_FLOOR * rmax) sigma = -RD_SIGMA_FLOOR * rmax;
+    }
+    R->sigma = sigma;
+
+    /* How many modes */
+    if (o->select == RD_SELECT_COUNT) want = o->count;
+    else if (o->select == RD_SELECT_LIST) want = o->list[o->nlist - 1];
+    else {
+        t = rd_now();
+        st = rd_modes_count_below(c, K, M, lam_b, &nb);
+        R->t_inertia += rd_now() - t;
+        if (st != PZ_OK) goto done;
+        if (nb == 0) {
+            st = PZ_ERROR(c, PZ_ERR_INPUT, "the band f < %g Hz holds no mode"
+                          " (inertia count 0): raise fmax", o->fmax_hz);
+            goto done;
+        }
+        want = nb > n ? n : (int)nb;
+        count_shift = lam_b;
+        cnt = nb;
+    }
+    if (want > n - 1) {
+        st = PZ_ERROR(c, PZ_ERR_INPUT, "%s %d modes, but the model has %d DOFs"
+                      " (the Lanczos solver gives at most %d)",
+                      o->select == RD_SELECT_BAND ? "the band holds" : "asks for",
+                      o->select == RD_SELECT_BAND ? (int)nb : want, n, n - 1);
+        goto done;
+    }
+
+    /* Factor K - sigma M = L L' */
+    t = rd_now();
+    st = rd_shifted_new(c, K, M, sigma, &A);
+    if (st == PZ_OK) st = rd_factor_new(c, A, &F, &bad_col);
+    R->t_factor = rd_now() - t;
+    if (st == PZ_ERR_NUMERIC) {
+        st = PZ_ERROR(c, PZ_ERR_INPUT, "K - sigma M (sigma = %g rad^2/s^2) is"
+                      " not positive definite at DOF %lld: a DOF with neither"
+                      " stiffness nor mass coupling, K not positive"
+                      " semi-definite, or sigma not below the lowest"
+                      " eigenvalue", sigma, (long long)bad_col + 1);
+        goto done;
+    }
+    if (st != PZ_OK) goto done;
+    rd_sparse_free(c, &A);
+    R->factor_nnz = rd_factor_nnz(F);
+
+    lrun = (double *)pz_malloc(c, (size_t)n, sizeof *lrun);
+    lam = (double *)pz_malloc(c, (size_t)n, sizeof *lam);
+    if (lrun == NULL || lam == NULL) { st = PZ_ERR_NOMEM; goto done; }
+
+    need = want;
+    for (;;) {
+        rd_lanczos_in in;
+        int nconv = 0, nev = need, below;
+        long nops = 0;
+
+        if (nev > n - 1 - nf) nev = n - 1 - nf;
+        if (nev < 1) {
+            st = PZ_ERROR(c, PZ_ERR_NUMERIC, "missed mode: %ld eigenvalues"
+                          " below %g rad^2/s^2 by the inertia count, but no"
+                          " room is left in the %d-DOF model after %d found",
+                          cnt, count_shift, n, nf);
+            goto done;
+        }
+        memset(&in, 0, sizeof in);
+        in.F = F;
+        in.M = M;
+        in.sigma = sigma;
+        in.nev = nev;
+        in.ncv = o->ncv > 0 ? o->ncv : (2 * nev + 1 > nev + 20 ? 2 * nev + 1
+                                                                : nev + 20);
+        if (in.ncv > n) in.ncv = n;
+        if (in.ncv <= nev) in.ncv = nev + 1;
+        in.tol = 0.01 * o->tol;
+        in.maxit = o->maxit;
+        if (nf > 0) {
+            in.defl = Phi;
+            in.Mdefl = MPhi;
+        }
+        t = rd_now();
+        st = rd_lanczos_run(c, &in, lrun, &V, &nconv, &nops);
+        R->t_lanczos += rd_now() - t;
+        R->nops += nops;
+        R->nruns++;
+        if (st != PZ_OK) goto done;
+        if (nconv < nev) {
+            st = PZ_ERROR(c, PZ_ERR_NUMERIC, "Lanczos converged %d of %d"
+                          " eigenpairs in %d restarts (sigma = %g, ncv = %d):"
+                          " raise maxit or ncv, or move sigma", nconv, nev,
+                          o->maxit, sigma, in.ncv);
+            goto done;
+        }
+        /* Phi <- [Phi V], then Rayleigh-Ritz on the lot */
+        st = rd_hcat(c, Phi, V, &T);
+        if (st != PZ_OK) goto done;
+        pz_mat_free(c, &Phi);
+        pz_mat_free(c, &V);
+        Phi = T;
+        T = NULL;
+        nf = Phi->n;
+        pz_mat_free(c, &KPhi);
+        pz_mat_free(c, &MPhi);
+        st = pz_mat_new(c, n, nf, &KPhi);
+        if (st == PZ_OK) st = pz_mat_new(c, n, nf, &MPhi);
+        if (st != PZ_OK) goto done;
+        rd_sparse_mm(K, Phi, KPhi);
+        rd_sparse_mm(M, Phi, MPhi);
+        st = rd_rayleigh_ritz(c, Phi, KPhi, MPhi, lam);
+        if (st != PZ_OK) goto done;
+
+        /* Count what should be there */
+        if (o->select != RD_SELECT_BAND) {
+            double lw = lam[want - 1];
+            count_shift = lw + RD_COUNT_GAP * (lw - sigma);
+            t = rd_now();
+            st = rd_modes_count_below(c, K, M, count_shift, &cnt);
+            R->t_inertia += rd_now() - t;
+            if (st != PZ_OK) goto done;
+        }
+        below = rd_below(lam, nf, count_shift);
+        if (cnt == below) break;
+        if (cnt < below) {
+            st = PZ_ERROR(c, PZ_ERR_NUMERIC, "Lanczos found %d eigenvalues below"
+                          " %g rad^2/s^2, the inertia count only %ld: an"
+                          " eigenvalue sits at the count point to rounding",
+                          below, count_shift, cnt);
+            goto done;
+        }
+        if (restarts >= o->max_restarts) {
+            st = PZ_ERROR(c, PZ_ERR_NUMERIC, "missed mode: the inertia count"
+                          " gives %ld eigenvalues below %g rad^2/s^2 (%g Hz),"
+                          " Lanczos found %d after %d run(s)", cnt,
+                          count_shift,
+                          sqrt(fabs(count_shift)) / (2.0 * M_PI), below,
+                          R->nruns);
+            goto done;
+        }
+        restarts++;
+        need = (int)(cnt - below);
+    }
+    R->nfound = nf;
+    R->count_shift = count_shift;
+    R->count_below = cnt;
+
+    /* Which of the found pairs are kept (indices into lam / Phi) */
+    keep = (int *)pz_malloc(c, (size_t)nf, sizeof *keep);
+    if (keep == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    if (o->select == RD_SELECT_LIST) {
+        for (int k = 0; k < o->nlist; k++) keep[r++] = o->list[k] - 1;
+    } else {
+        r = (int)cnt;                 /* all below the count point         */
+        if (o->select == RD_SELECT_COUNT && r > o->count)
+            warned = PZ_WARN(c, "modes = %d: mode %d has %d degenerate partner(s) at"
+                    " %.9g Hz, kept too (%d modes)", o->count, o->count,
+                    r - o->count, sqrt(fabs(lam[o->count - 1])) / (2 * M_PI),
+                    r);
+        for (int k = 0; k < r; k++) keep[k] = k;
+    }
+
+    /* Rigid-body modes, and K that is not positive semi-definite */
+    for (int k = 0; k < nf; k++) {
+        if (lam[k] < -RD_RIGID_RTOL * rmax) {
+            st = PZ_ERROR(c, PZ_ERR_INPUT, "eigenvalue %d is %g < 0: K is not"
+                          " positive semi-definite", k + 1, lam[k]);
+            goto done;
+        }
+        if (fabs(lam[k]) <= RD_RIGID_RTOL * rmax) R->nrigid++;
+    }
+    if (R->nrigid > 0 && !o->free) {
+        st = PZ_ERROR(c, PZ_ERR_INPUT, "the model has %d rigid-body mode(s)"
+                      " (|omega^2| <= %g) but is not declared free: add"
+                      " supports, or declare it free", R->nrigid,
+                      RD_RIGID_RTOL * rmax);
+        goto done;
+    }
+
+    /* The kept pairs, signed, checked */
+    R->r = r;
+    R->number = (int *)pz_malloc(c, (size_t)r, sizeof(int));
+    R->lambda = (double *)pz_malloc(c, (size_t)r, sizeof(double));
+    R->freq_hz = (double *)pz_malloc(c, (size_t)r, sizeof(double));
+    R->resid = (double *)pz_malloc(c, (size_t)r, sizeof(double));
+    if (R->number == NULL || R->lambda == NULL || R->freq_hz == NULL ||
+        R->resid == NULL) {
+        st = PZ_ERR_NOMEM;
+        goto done;
+    }
+    st = pz_mat_new(c, n, r, &R->Phi);
+    if (st != PZ_OK) goto done;
+    knorm = rd_sparse_norm1(c, K);
+    mnorm = rd_sparse_norm1(c, M);
+    if (knorm < 0.0 || mnorm < 0.0) { st = PZ_ERR_NOMEM; goto done; }
+    for (int k = 0; k < r; k++) {
+        int j = keep[k], imax = 0;
+        double l = lam[j], amax = 0.0, sg, rr = 0.0, nk = 0.0, nm = 0.0, np = 0.0;
+        double *phi = &PZ_AT(R->Phi, 0, k);
+        const double *src = &PZ_AT(Phi, 0, j), *kp = &PZ_AT(KPhi, 0, j),
+                     *mp = &PZ_AT(MPhi, 0, j);
+        for (int i = 0; i < n; i++)
+            if (fabs(src[i]) > amax) { amax = fabs(src[i]); imax = i; }
+        sg = src[imax] < 0.0 ? -1.0 : 1.0;
+        for (int i = 0; i < n; i++) {
+            double d = kp[i] - l * mp[i];          /* K phi - lambda M phi */
+            phi[i] = sg * src[i];
+            rr += d * d;
+            nk += kp[i] * kp[i];
+            nm += mp[i] * mp[i];
+            np += src[i] * src[i];
+        }
+        if (fabs(l) <= RD_RIGID_RTOL * rmax)     /* backward error         */
+            R->resid[k] = sqrt(rr) / ((knorm + fabs(l) * mnorm) * sqrt(np));
+        else
+            R->resid[k] = sqrt(rr) / (sqrt(nk) + fabs(l) * sqrt(nm));
+        R->number[k] = j + 1;
+        R->lambda[k] = l;
+        R->freq_hz[k] = sqrt(l > 0.0 ? l : 0.0) / (2.0 * M_PI);
+        if (R->resid[k] > R->max_resid) R->max_resid = R->resid[k];
+    }
+    /* M-orthonormality of the kept set: max |Phi' M Phi - I| */
+    {
+        pz_mat *MP = NULL, *G = NULL;
+        st = pz_mat_new(c, n, r, &MP);
+        if (st == PZ_OK) {
+            rd_sparse_mm(M, R->Phi, MP);
+            st = pz_mat_mul(c, 1, 0, R->Phi, MP, &G);
+        }
+        if (st == PZ_OK)
+            for (int j = 0; j < r; j++)
+                for (int i = 0; i < r; i++) {
+                    double e = fabs(PZ_AT(G, i, j) - (i == j ? 1.0 : 0.0));
+                    if (e > R->orth) R->orth = e;
+                }
+        pz_mat_free(c, &MP);
+        pz_mat_free(c, &G);
+        if (st != PZ_OK) goto done;
+    }
+    if (!(R->max_resid <= o->tol)) {
+        int kw = 0;
+        for (int k = 0; k < r; k++) if (R->resid[k] > R->resid[kw]) kw = k;
+        st = PZ_ERROR(c, PZ_ERR_NUMERIC, "mode %d (%g Hz): relative residual"
+                      " %.3g exceeds tol %.3g", R->number[kw],
+                      R->freq_hz[kw], R->resid[kw], o->tol);
+        goto done;
+    }
+    if (!(R->orth <= o->tol)) {
+        st = PZ_ERROR(c, PZ_ERR_NUMERIC, "the modes are not M-orthonormal:"
+                      " max |Phi' M Phi - I| = %.3g exceeds tol %.3g", R->orth,
+                      o->tol);
+        goto done;
+    }
+    R->t_total = rd_now() - t0;
+    *modes = R;
+    R = NULL;
+    st = warned;
+done:
+    rd_sparse_free(c, &A);
+    rd_factor_free(c, &F);
+    pz_mat_free(c, &Phi);
+    pz_mat_free(c, &KPhi);
+    pz_mat_free(c, &MPhi);
+    pz_mat_free(c, &V);
+    pz_mat_free(c, &T);
+    pz_free(c, lam);
+    pz_free(c, lrun);
+    pz_free(c, keep);
+    rd_modes_free(c, &R);
+    return st;
+}
+
+int rd_modes_check_band(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
+                        const rd_modes *modes, double fmax_hz)
+{
+    int st, found = 0;
+    long cnt = 0;
+    double lam_b;
+
+    if (!(fmax_hz > 0.0 && isfinite(fmax_hz)))
+        return PZ_ERROR(c, PZ_ERR_INPUT, "fmax = %g Hz: the band edge must be"
+                        " positive", fmax_hz);
+    lam_b = pow(2.0 * M_PI * fmax_hz, 2.0);
+    st = rd_modes_count_below(c, K, M, lam_b, &cnt);
+    if (st != PZ_OK) return st;
+    for (int k = 0; k < modes->r; k++) found += modes->lambda[k] < lam_b;
+    if (cnt > found)
+        return PZ_ERROR(c, PZ_ERR_NUMERIC, "missed mode: the inertia count"
+                        " gives %ld eigenvalues below %g Hz, the modes hold %d",
+                        cnt, fmax_hz, found);
+    return PZ_OK;
+}

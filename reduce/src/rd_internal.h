@@ -1,0 +1,100 @@
+/* rd_internal.h: what the files of the reduce module share.
+ *
+ *   shifted.c   A = K - s M as a new symmetric CSC (lower), y = A x
+ *   factor.c    CHOLMOD supernodal LL' of an SPD matrix, solves
+ *   inertia.c   number of negative eigenvalues of a symmetric matrix
+ *               (sequential MUMPS LDL')
+ *   lanczos.cpp shift-invert Lanczos (Spectra) on an rd_factor
+ *
+ * Nothing here appears in a public header: CHOLMOD and MUMPS types stay
+ * inside factor.c and inertia.c.
+ */
+#ifndef RD_INTERNAL_H
+#define RD_INTERNAL_H
+
+#include <stdint.h>
+
+#include "core/ctx.h"
+#include "core/dense.h"
+#include "core/mm.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- shifted.c ------------------------------------------------------- */
+
+/* A = K - s M, both symmetric lower CSC of the same size n; the result is a
+ * new symmetric lower CSC on the union of the patterns (rows sorted).
+ * Allocates *A (free with rd_sparse_free).  PZ_ERR_NOMEM. */
+int rd_shifted_new(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
+                   double s, pz_sparse **A);
+/* Free a pz_sparse made by this module (also one built by hand in tests). */
+void rd_sparse_free(pz_ctx *c, pz_sparse **A);
+/* y = A x for a symmetric lower CSC (the mirrored upper part included), or
+ * a general one.  x: n, y: m (overwritten). */
+void rd_sparse_mv(const pz_sparse *A, const double *x, double *y);
+/* Check the layout of a pz_sparse: square n x n, symmetric lower storage,
+ * p monotone, rows sorted in range, values finite.  what names the matrix
+ * in the message ("K").  PZ_ERR_INPUT. */
+int rd_sparse_check(pz_ctx *c, const pz_sparse *A, const char *what);
+
+/* ---- factor.c -------------------------------------------------------- */
+
+typedef struct rd_factor rd_factor;
+
+/* Supernodal Cholesky A = L L' (CHOLMOD, int64) of the SPD matrix A
+ * (symmetric lower CSC, kept by reference only during the call).  When A is
+ * not positive definite: PZ_ERR_NUMERIC, *bad_col (may be NULL) set to the
+ * 0-based original column at which the factorization broke down, and NO
+ * message recorded: the caller words it (it knows what the matrix is).
+ * PZ_ERR_NOMEM. */
+int rd_factor_new(pz_ctx *c, const pz_sparse *A, rd_factor **F,
+                  int64_t *bad_col);
+/* x = A^{-1} b for nrhs right-hand sides (n x nrhs, column-major); x and b
+ * may not overlap.  PZ_ERR_NOMEM. */
+int rd_factor_solve(rd_factor *F, const double *b, double *x, int nrhs);
+/* Nonzeros of L (for memory reports), and the order of A. */
+double rd_factor_nnz(const rd_factor *F);
+int64_t rd_factor_n(const rd_factor *F);
+void rd_factor_free(pz_ctx *c, rd_factor **F);
+
+/* ---- inertia.c ------------------------------------------------------- */
+
+/* *neg = number of negative eigenvalues of the symmetric matrix A
+ * (symmetric lower CSC), counted as the negative pivots of MUMPS's LDL'
+ * (INFOG(12)) -- Sylvester's law of inertia.  A singular A (a zero pivot)
+ * is PZ_ERR_NUMERIC: shift the count point.  PZ_ERR_NOMEM. */
+int rd_inertia_count(pz_ctx *c, const pz_sparse *A, int64_t *neg);
+
+/* ---- lanczos.cpp ----------------------------------------------------- */
+
+typedef struct rd_lanczos_in {
+    rd_factor *F;             /* factorization of K - sigma M              */
+    const pz_sparse *M;       /* mass matrix (symmetric lower)             */
+    double sigma;             /* the shift of F, rad^2/s^2                 */
+    int nev;                  /* eigenpairs wanted (1 <= nev < n)          */
+    int ncv;                  /* Lanczos basis (nev < ncv <= n)            */
+    double tol;               /* Spectra's relative tolerance on Ritz values */
+    int maxit;                /* restarts                                  */
+    const pz_mat *defl;       /* n x k M-orthonormal vectors deflated out,
+                                 or NULL                                   */
+    const pz_mat *Mdefl;      /* M * defl (n x k), or NULL                 */
+} rd_lanczos_in;
+
+/* The nev eigenvalues of K phi = lambda M phi nearest sigma (largest
+ * 1/(lambda - sigma)) with K - sigma M = F, by Spectra's
+ * SymGEigsShiftSolver in shift-invert mode with the M inner product; with
+ * defl the operator is (K - sigma M)^{-1} M (I - defl defl' M), so the
+ * deflated vectors' eigenvalues are mapped to 0 and not found again.
+ * lambda (nev) ascending, *V a new n x nconv matrix (M-orthonormal up to
+ * rounding), *nconv converged pairs (<= nev), *nops operator applications.
+ * Spectra's exceptions are caught here: PZ_ERR_NOMEM for std::bad_alloc,
+ * PZ_ERR_INTERNAL otherwise; a solve failure keeps its status. */
+int rd_lanczos_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
+                   pz_mat **V, int *nconv, long *nops);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* RD_INTERNAL_H */
