@@ -2,6 +2,7 @@
 # assembly, supports, channels, the fe stage and the static command.
 add_library(pz_fe
   src/mesh.c
+  src/shell.c
   )
 add_library(piezoshell::fe ALIAS pz_fe)
 target_include_directories(pz_fe PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
