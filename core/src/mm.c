@@ -17,11 +17,15 @@
  * Coordinate files are read in two passes over the buffer:
  *   pass 1  checks the structure of every entry line (three tokens, integer
  *           indices in range, the lower triangle when symmetric, the count)
- *           and counts the entries of each column;
+ *           and counts the entries of each column in the column pointers;
  *   pass 2  converts the values and places each entry at its column's next
  *           slot (counting sort), so that only the final CSC arrays
- *           (16 bytes per entry) are allocated, and only once the count is
- *           known to be right.
+ *           (16 bytes per entry, 8 per column) are allocated.  They are
+ *           allocated before pass 1 only when the declared count can fit in
+ *           the bytes left (each entry needs at least six), so a forged size
+ *           line cannot make the reader allocate more than the file
+ *           justifies; otherwise pass 1 runs without storage and ends in an
+ *           error.
  * Rows within each column are then sorted (already sorted for files sorted
  * by column or by row, which are checked in O(nnz)), and duplicates are
  * found as equal neighbours; the error path re-scans the text to name the
@@ -642,13 +646,14 @@ static int mm_entry_ij(mm_scan *s, const mm_hdr *h, int ntok,
                       mm_show(t[3][0], t[3][1], tok));
     for (a = 0; a < 2; a++) {
         int r = mm_int(t[a][0], t[a][1], &v[a]);
-        mm_show(t[a][0], t[a][1], tok);
         if (r == MM_NUM_BAD)
             return mm_err(s, s->line, "entry %lld: %s '%s' is not an "
-                          "integer", (long long)k, what[a], tok);
+                          "integer", (long long)k, what[a],
+                          mm_show(t[a][0], t[a][1], tok));
         if (r == MM_NUM_BIG || v[a] < 1 || v[a] > lim[a])
             return mm_err(s, s->line, "entry %lld: %s %s out of range "
-                          "1..%lld%s", (long long)k, what[a], tok,
+                          "1..%lld%s", (long long)k, what[a],
+                          mm_show(t[a][0], t[a][1], tok),
                           (long long)lim[a],
                           (r == MM_NUM_OK && v[a] == 0)
                               ? " (indices are 1-based)" : "");
@@ -702,26 +707,32 @@ static int mm_coord_body(mm_scan *s, const mm_hdr *h, int64_t m, int64_t n,
     char tok[48];
     size_t body_pos = s->pos;
     long long body_line = s->line;
-    int64_t *w = NULL, k, i, j, col;
+    int64_t *p, k, i, j, col;
     int st = PZ_OK, ntok;
     *A = NULL;
-    /* pass 1: structure and column counts w[j+1] */
-    w = (int64_t *)pz_calloc(s->c, (size_t)n + 1, sizeof(int64_t));
-    if (w == NULL) return PZ_ERR_NOMEM;
+    /* each entry takes at least 6 bytes ("1 1 1\n", the last one may lack
+     * the newline): when the declared count cannot be there, pass 1 runs
+     * without storage and ends in an error */
+    if ((uint64_t)nnz <= ((uint64_t)(s->len - s->pos) + 1) / 6) {
+        st = pz_sparse_new(s->c, (int)m, (int)n, nnz, h->symmetric, A);
+        if (st != PZ_OK) return st;
+    }
+    p = *A ? (*A)->p : NULL;
+    /* pass 1: structure, and the count of column j-1 in p[j] */
     k = 0;
     while (mm_line(s)) {
         ntok = mm_split(s, t, 3);
         if (mm_skip(ntok, t)) continue;
         if (k == nnz) {
             st = mm_err(s, s->line, "extra entry '%s ...' beyond the %lld "
-                        "entries declared in the size line", 
+                        "entries declared in the size line",
                         mm_show(t[0][0], t[0][1], tok), (long long)nnz);
             goto done;
         }
         k++;
         st = mm_entry_ij(s, h, ntok, t, k, m, n, &i, &j);
         if (st != PZ_OK) goto done;
-        w[j]++;                                  /* count of column j-1 */
+        if (p != NULL) p[j]++;
     }
     if (k < nnz) {
         st = mm_err(s, s->line, "file ends after %lld of the %lld entries "
@@ -729,12 +740,15 @@ static int mm_coord_body(mm_scan *s, const mm_hdr *h, int64_t m, int64_t n,
                     (long long)nnz);
         goto done;
     }
-    /* column pointers */
-    st = pz_sparse_new(s->c, (int)m, (int)n, nnz, h->symmetric, A);
-    if (st != PZ_OK) goto done;
-    for (col = 0; col < n; col++) (*A)->p[col + 1] = (*A)->p[col] + w[col + 1];
-    for (col = 0; col < n; col++) w[col] = (*A)->p[col]; /* next slot */
-    /* pass 2: values, each entry into its column's next slot */
+    if (p == NULL) { /* impossible: the count did not fit but was there */
+        st = PZ_ERROR(s->c, PZ_ERR_INTERNAL, "%s: size check", s->name);
+        goto done;
+    }
+    /* p[j] = start of column j-1 = next free slot of column j-1 */
+    for (col = 0; col < n; col++) p[col + 1] += p[col];
+    for (col = n; col > 0; col--) p[col] = p[col - 1];
+    /* pass 2: values, each entry into its column's next slot; afterwards
+     * p[j+1] has moved from the start of column j to its end */
     s->pos = body_pos;
     s->line = body_line;
     k = 0;
@@ -754,7 +768,7 @@ static int mm_coord_body(mm_scan *s, const mm_hdr *h, int64_t m, int64_t n,
             st = mm_val_err(s, r, item, t[2][0], t[2][1]);
             goto done;
         }
-        slot = w[j - 1]++;
+        slot = p[j]++;
         (*A)->i[slot] = i - 1;                   /* 0-based row */
         (*A)->x[slot] = v;
     }
@@ -762,7 +776,7 @@ static int mm_coord_body(mm_scan *s, const mm_hdr *h, int64_t m, int64_t n,
     mm_sort_columns(*A);
     for (col = 0; col < n; col++) {
         int64_t q;
-        for (q = (*A)->p[col] + 1; q < (*A)->p[col + 1]; q++)
+        for (q = p[col] + 1; q < p[col + 1]; q++)
             if ((*A)->i[q] == (*A)->i[q - 1]) {
                 st = mm_dup_err(s, body_pos, body_line, (*A)->i[q] + 1,
                                 col + 1);
@@ -770,7 +784,6 @@ static int mm_coord_body(mm_scan *s, const mm_hdr *h, int64_t m, int64_t n,
             }
     }
 done:
-    pz_free(s->c, w);
     if (st != PZ_OK) pz_sparse_free(s->c, A);
     return st;
 }

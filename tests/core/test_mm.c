@@ -899,6 +899,13 @@ static void test_bad_sparse_truncated(void **state)
                "bad.mtx:5:|2 of the 3 entries|truncated");
 }
 
+static void test_bad_sparse_truncated_forged_size(void **state)
+{
+    bad_sparse(state, HDR_C "2000000000 2000000000 4000000000000000000\n"
+                      "1 1 1\n",
+               "bad.mtx:3:|1 of the 4000000000000000000 entries|truncated");
+}
+
 static void test_bad_dense_extra(void **state)
 {
     bad_dense(state, HDR_A "2 1\n1\n2\n3\n", "bad.mtx:5:|extra value '3'");
@@ -1131,6 +1138,7 @@ int main(void)
         T(test_bad_dense_truncated),
         T(test_bad_dense_truncated_forged_size),
         T(test_bad_sparse_truncated),
+        T(test_bad_sparse_truncated_forged_size),
         T(test_bad_dense_extra),
         T(test_bad_sparse_extra),
         T(test_bad_dense_non_numeric),

@@ -37,8 +37,8 @@
  *
  * Cost: the file is read into one buffer; a coordinate file is scanned
  * twice (structure, then values) and the CSC built by a counting sort, so
- * the reader's peak memory is the file plus 16 bytes per entry plus
- * 16 bytes per column.  Nothing is allocated per line.
+ * the reader's peak memory is the file plus 16 bytes per entry and
+ * 8 per column.  Nothing is allocated per line.
  */
 #ifndef PZ_MM_H
 #define PZ_MM_H
