@@ -12,6 +12,7 @@ add_library(pz_reduce
   src/inertia.c
   src/lanczos.cpp
   src/modes.c
+  src/ss.c
   )
 add_library(piezoshell::reduce ALIAS pz_reduce)
 target_include_directories(pz_reduce PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
