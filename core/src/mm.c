@@ -341,6 +341,16 @@ static int mm_skip(int ntok, const char *t[][2])
     return ntok == 0 || t[0][0][0] == '%';
 }
 
+/* A '%' line after the size line: the standard (and scipy) allow comments
+ * only between the header and the size line. */
+static int mm_comment_err(mm_scan *s)
+{
+    return pz_error_at(s->c, PZ_ERR_INPUT, s->func, __FILE__, __LINE__,
+                       "%s:%lld: comment line among the entries (comments "
+                       "belong between the header and the size line)",
+                       s->name, s->line);
+}
+
 /* Printable copy of a token for messages (at most 40 characters). */
 static const char *mm_show(const char *ts, const char *te, char out[48])
 {
@@ -575,7 +585,11 @@ static int mm_array_body(mm_scan *s, const mm_hdr *h, int64_t m, int64_t n,
         double v;
         int r;
         ntok = mm_split(s, t, 1);
-        if (mm_skip(ntok, t)) continue;
+        if (ntok == 0) continue;                  /* blank line */
+        if (t[0][0][0] == '%') {
+            st = mm_comment_err(s);
+            goto fail;
+        }
         if (k == count) {
             st = mm_err(s, s->line, "extra value '%s' beyond the %lld "
                         "declared (%lld x %lld%s)",
@@ -722,7 +736,11 @@ static int mm_coord_body(mm_scan *s, const mm_hdr *h, int64_t m, int64_t n,
     k = 0;
     while (mm_line(s)) {
         ntok = mm_split(s, t, 3);
-        if (mm_skip(ntok, t)) continue;
+        if (ntok == 0) continue;                  /* blank line */
+        if (t[0][0][0] == '%') {
+            st = mm_comment_err(s);
+            goto done;
+        }
         if (k == nnz) {
             st = mm_err(s, s->line, "extra entry '%s ...' beyond the %lld "
                         "entries declared in the size line",

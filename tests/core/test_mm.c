@@ -413,10 +413,12 @@ static void test_read_any_dense(void **state)
 
 static void test_scipy_style_file(void **state)
 {
-    /* what scipy.io.mmread accepts: case-insensitive banner words, comment
-     * lines and blank lines before the size line, CRLF line ends, tabs and
-     * runs of spaces, exponents in any case, '+' signs, leading zeros,
-     * ".5" and "5.", a final newline or none */
+    /* files that scipy.io.mmread (scipy 1.17.1, fast_matrix_market) reads,
+     * checked by hand: case-insensitive keywords, comment lines (also a
+     * bare '%', as scipy writes) and blank or white lines before the size
+     * line, CRLF line ends, tabs and runs of spaces, exponents in either
+     * case, leading zeros, ".5" and "5.", blank lines among and after the
+     * entries, no final newline */
     pz_ctx *c = (pz_ctx *)*state;
     const char *tc = "%%MatrixMarket Matrix Coordinate Real General\r\n"
                      "%\r\n% written by hand\r\n\r\n   \r\n"
@@ -424,10 +426,11 @@ static void test_scipy_style_file(void **state)
                      "  3\t3   4 \r\n"
                      "1 1 1.5E+00\r\n"
                      "03\t1\t-.5\r\n"
-                     "2  2  +2.\r\n"
+                     "\r\n"
+                     "2  2  2.\r\n"
                      "1 3 3e-1";
-    const char *ta = "%%matrixmarket MATRIX ARRAY REAL GENERAL\n"
-                     "% dense\n\n2 1\n  1e0\n-2.5e-3\n\n\n";
+    const char *ta = "%%MatrixMarket matrix array real general\n"
+                     "% dense\n\n2 1\n  1e0\n\n-2.5e-3\n\n\n";
     pz_sparse *A = NULL;
     pz_mat *D = NULL;
     assert_int_equal(pz_mm_parse_sparse(c, "s.mtx", tc, strlen(tc), &A),
@@ -448,11 +451,25 @@ static void test_scipy_style_file(void **state)
     pz_mat_free(c, &D);
 }
 
+static void test_lenient_forms(void **state)
+{
+    /* accepted beyond scipy (which refuses both): the banner word in any
+     * case, a '+' sign on a value (strtod and MATLAB's sscanf take it) */
+    pz_ctx *c = (pz_ctx *)*state;
+    const char *t = "%%matrixmarket MATRIX ARRAY REAL GENERAL\n2 1\n+1\n"
+                    "-2\n";
+    pz_mat *D = NULL;
+    assert_int_equal(pz_mm_parse_dense(c, "l.mtx", t, strlen(t), &D), PZ_OK);
+    assert_true(D->x[0] == 1.0 && D->x[1] == -2.0);
+    pz_mat_free(c, &D);
+}
+
 static void test_banner_case_variants(void **state)
 {
     pz_ctx *c = (pz_ctx *)*state;
     static const char *const banners[] = {
         "%%MatrixMarket matrix coordinate real symmetric",
+        "%%MatrixMarket MATRIX COORDINATE REAL SYMMETRIC",
         "%%MATRIXMARKET MATRIX COORDINATE REAL SYMMETRIC",
         "%%matrixmarket matrix coordinate real symmetric",
         "%%MatrixMarket Matrix Coordinate Real Symmetric",
@@ -468,17 +485,6 @@ static void test_banner_case_variants(void **state)
         assert_int_equal(A->p[1], 2);
         pz_sparse_free(c, &A);
     }
-}
-
-static void test_comments_in_body(void **state)
-{
-    /* comment and blank lines between entries are skipped */
-    pz_ctx *c = (pz_ctx *)*state;
-    const char *t = HDR_C "2 2 2\n1 1 1\n% a comment\n\n2 2 2\n%end\n";
-    pz_sparse *A = NULL;
-    assert_int_equal(pz_mm_parse_sparse(c, "c.mtx", t, strlen(t), &A), PZ_OK);
-    assert_int_equal(A->p[2], 2);
-    pz_sparse_free(c, &A);
 }
 
 /* ---- pz_sparse operations ------------------------------------------- */
@@ -919,6 +925,15 @@ static void test_bad_sparse_extra(void **state)
 
 /* ---- malformed input: values ---------------------------------------- */
 
+static void test_bad_comment_in_entries(void **state)
+{
+    /* NISTIR 5935 and scipy: comments only before the size line */
+    bad_sparse(state, HDR_C "2 2 2\n1 1 1\n% a comment\n2 2 2\n",
+               "bad.mtx:4:|comment line among the entries");
+    bad_dense(state, HDR_A "2 1\n1\n2\n%end\n",
+              "bad.mtx:5:|comment line among the entries");
+}
+
 static void test_bad_dense_non_numeric(void **state)
 {
     bad_dense(state, HDR_A "2 1\n1\nabc\n",
@@ -1032,7 +1047,7 @@ static void test_bad_index_row_range(void **state)
 
 static void test_bad_index_column_range(void **state)
 {
-    bad_sparse(state, HDR_C "3 4 1\n% c\n1 5 1\n",
+    bad_sparse(state, HDR_C "% c\n3 4 1\n1 5 1\n",
                "bad.mtx:4:|entry 1: column index 5|out of range 1..4");
 }
 
@@ -1075,7 +1090,7 @@ static void test_bad_duplicate(void **state)
 static void test_bad_duplicate_unsorted(void **state)
 {
     /* the duplicate is found after sorting: still both lines named */
-    bad_sparse(state, HDR_S "3 3 4\n3 3 1\n2 1 1\n% x\n3 3 5\n1 1 2\n",
+    bad_sparse(state, HDR_S "3 3 4\n3 3 1\n2 1 1\n\n3 3 5\n1 1 2\n",
                "bad.mtx:6:|entry 3|duplicate entry (3, 3)|entry 1 on line 3");
 }
 
@@ -1098,7 +1113,7 @@ int main(void)
         T(test_read_any_dense),
         T(test_scipy_style_file),
         T(test_banner_case_variants),
-        T(test_comments_in_body),
+        T(test_lenient_forms),
         T(test_from_triplets),
         T(test_from_triplets_bad_index),
         T(test_gaxpy_and_to_dense),
@@ -1141,6 +1156,7 @@ int main(void)
         T(test_bad_sparse_truncated_forged_size),
         T(test_bad_dense_extra),
         T(test_bad_sparse_extra),
+        T(test_bad_comment_in_entries),
         T(test_bad_dense_non_numeric),
         T(test_bad_sparse_non_numeric),
         T(test_bad_decimal_comma),

@@ -11,12 +11,13 @@
  *           "m n nnz", then nnz lines "i j value" (1-based).  A symmetric file
  *           stores only the lower triangle (i >= j), as the standard says.
  * The header words are case-insensitive (the standard's rule; the banner
- * "%%MatrixMarket" is taken in any case too).  After the header, lines that
- * are blank or whose first non-blank character is '%' (comments) are skipped
- * wherever they are.  Tokens are separated by spaces, tabs and '\r' (so
- * CRLF files read); one entry per line.  Doubles are written with %.17g so
- * that they read back bit for bit (-0.0, subnormals and DBL_MAX included);
- * values are read with strtod, which must consume the whole token.  The
+ * "%%MatrixMarket" is taken in any case too).  Comment lines (first
+ * non-blank character '%') are allowed between the header and the size line
+ * only, as the standard and scipy say; blank lines anywhere after the
+ * header.  Tokens are separated by spaces, tabs and '\r' (so CRLF files
+ * read); one entry per line.  Doubles are written with %.17g so that they
+ * read back bit for bit (-0.0, subnormals and DBL_MAX included); values are
+ * read with strtod, which must consume the whole token.  The
  * writer writes entries sorted by column, then row, so the same matrix
  * always gives the same bytes; comments go on lines "% <text>".
  *
@@ -29,10 +30,10 @@
  * m*n (symmetric: n(n+1)/2) positions), too few values or entries (the file
  * is truncated) or too many, non-numeric tokens (a ',' decimal, hexadecimal
  * floats, trailing letters), trailing garbage on a line, NaN and Inf in any
- * spelling strtod takes, literals beyond the double range, indices zero,
- * negative, not integers or out of range, upper-triangle entries in a
- * symmetric file, duplicate entries (naming the lines of both), a
- * non-square symmetric matrix.  A path that cannot be opened is PZ_ERR_INPUT
+ * spelling strtod takes, literals beyond the double range, comment lines
+ * among the entries, indices zero, negative, not integers or out of range,
+ * upper-triangle entries in a symmetric file, duplicate entries (naming the
+ * lines of both), a non-square symmetric matrix.  A path that cannot be opened is PZ_ERR_INPUT
  * ("path: cannot open: <reason>"); a failing read PZ_ERR_IO.
  *
  * Cost: the file is read into one buffer; a coordinate file is scanned
