@@ -4,7 +4,7 @@
 add_library(pz_design
   src/expm.c
   src/intmodel.c
-  #src/dare.c
+  src/dare.c
   #src/lqg.c
   #src/controller.c
   #src/analysis.c

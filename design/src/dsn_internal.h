@@ -26,7 +26,11 @@ int dsn_spectral_radius(pz_ctx *c, const pz_mat *A, double *rho);
  * reciprocal 1-norm condition estimate of A (dgecon). */
 int dsn_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B, const char *what,
               pz_mat **X, double *rcond);
-/* X = B A^-1 (solve A' X' = B'). */
+/* As dsn_solve, but a singular A returns PZ_ERR_NUMERIC without recording
+ * an error in c (for solvers that try an alternative). */
+int dsn_solve_quiet(pz_ctx *c, const pz_mat *A, const pz_mat *B, pz_mat **X,
+                    double *rcond);
+/* X = B A^-1 (solve A' X' = B'); what == NULL: quiet as dsn_solve_quiet. */
 int dsn_solve_right(pz_ctx *c, const pz_mat *A, const pz_mat *B,
                     const char *what, pz_mat **X, double *rcond);
 /* Eigenvalues (ascending) of the symmetric part of S (dsyev). */

@@ -51,8 +51,8 @@ int dsn_spectral_radius(pz_ctx *c, const pz_mat *A, double *rho)
     return st;
 }
 
-int dsn_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B, const char *what,
-              pz_mat **X, double *rcond)
+static int solve_impl(pz_ctx *c, const pz_mat *A, const pz_mat *B,
+                      const char *what, pz_mat **X, double *rcond, int quiet)
 {
     pz_mat *LU = NULL;
     lapack_int *ipiv = NULL, info;
@@ -70,8 +70,9 @@ int dsn_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B, const char *what,
     anorm = pz_mat_norm_1(A);
     info = LAPACKE_dgetrf(LAPACK_COL_MAJOR, A->n, A->n, LU->x, A->n, ipiv);
     if (info > 0) {
-        st = PZ_ERROR(c, PZ_ERR_NUMERIC, "%s is singular (dgetrf: U(%d,%d) "
-                      "= 0)", what, (int)info, (int)info);
+        st = quiet ? PZ_ERR_NUMERIC
+                   : PZ_ERROR(c, PZ_ERR_NUMERIC, "%s is singular (dgetrf: "
+                              "U(%d,%d) = 0)", what, (int)info, (int)info);
         goto done;
     }
     if (info < 0) {
@@ -90,8 +91,9 @@ int dsn_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B, const char *what,
         }
     }
     if (!pz_mat_all_finite(*X)) {
-        st = PZ_ERROR(c, PZ_ERR_NUMERIC, "%s: solution not finite (rcond "
-                      "%.3g)", what, rc);
+        st = quiet ? PZ_ERR_NUMERIC
+                   : PZ_ERROR(c, PZ_ERR_NUMERIC, "%s: solution not finite "
+                              "(rcond %.3g)", what, rc);
         goto done;
     }
 done:
@@ -102,6 +104,18 @@ done:
     return st;
 }
 
+int dsn_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B, const char *what,
+              pz_mat **X, double *rcond)
+{
+    return solve_impl(c, A, B, what, X, rcond, 0);
+}
+
+int dsn_solve_quiet(pz_ctx *c, const pz_mat *A, const pz_mat *B, pz_mat **X,
+                    double *rcond)
+{
+    return solve_impl(c, A, B, "", X, rcond, 1);
+}
+
 int dsn_solve_right(pz_ctx *c, const pz_mat *A, const pz_mat *B,
                     const char *what, pz_mat **X, double *rcond)
 {
@@ -110,7 +124,9 @@ int dsn_solve_right(pz_ctx *c, const pz_mat *A, const pz_mat *B,
     *X = NULL;
     if ((st = pz_mat_transpose(c, A, &At)) != PZ_OK) goto done;
     if ((st = pz_mat_transpose(c, B, &Bt)) != PZ_OK) goto done;
-    if ((st = dsn_solve(c, At, Bt, what, &Xt, rcond)) != PZ_OK) goto done;
+    st = what != NULL ? dsn_solve(c, At, Bt, what, &Xt, rcond)
+                      : dsn_solve_quiet(c, At, Bt, &Xt, rcond);
+    if (st != PZ_OK) goto done;
     st = pz_mat_transpose(c, Xt, X);
 done:
     pz_mat_free(c, &At);
