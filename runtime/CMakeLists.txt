@@ -1,1 +1,23 @@
-# The runtime module: not built yet (see its issue).
+# The runtime module (see issue 7 and docs/sim.md).
+#   pz_runtime_target  the target-side loop, HAL interface and fault handling:
+#                      C99, no host dependency (no heap, stdio or libm)
+#   pz_runtime_host    plant simulator, excitations, signal chain, the
+#                      closed-loop simulation and (later) the sim stage
+add_library(pz_runtime_target STATIC src/rt_loop.c)
+add_library(piezoshell::runtime_target ALIAS pz_runtime_target)
+target_include_directories(pz_runtime_target PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+set_target_properties(pz_runtime_target PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF
+                      POSITION_INDEPENDENT_CODE ON)
+target_link_libraries(pz_runtime_target PRIVATE pz_warnings)
+
+add_library(pz_runtime_host
+  src/rt_plant.c
+  src/rt_signal.c
+  src/rt_sim.c
+  )
+add_library(piezoshell::runtime_host ALIAS pz_runtime_host)
+target_include_directories(pz_runtime_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_definitions(pz_runtime_host PRIVATE _GNU_SOURCE)
+target_link_libraries(pz_runtime_host
+  PUBLIC pz_core pz_runtime_target LAPACKE::LAPACKE
+  PRIVATE pz_design pz_warnings m ${CMAKE_DL_LIBS})
