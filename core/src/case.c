@@ -30,6 +30,12 @@
 
 enum { PZ_CASE_MAXSEG = 64, PZ_WHERE_LEN = 512, PZ_PATH_LEN = 1024 };
 
+/* Errors named after the public entry point (not the static helper). */
+#define PZ_ERROR_FN(c, st, fn, ...) \
+    pz_error_at((c), (st), (fn), __FILE__, __LINE__, __VA_ARGS__)
+#define CHECK_FN "pz_case_check"
+#define LOAD_FN "pz_case_load"
+
 /* ---- sections ---------------------------------------------------------- */
 
 static const struct {
@@ -285,7 +291,7 @@ const pz_keydef *pz_registry_find(const pz_registry *r, const char *path)
     return reg_find(r, &p);
 }
 
-/* ---- values against definitions ------------------------------------------ */
+/* ---- values against definitions ---------------------------------- */
 
 static int range_has_lo(const pz_keydef *d)
 {
@@ -316,7 +322,8 @@ static const char *range_text(const pz_keydef *d, char *buf, size_t size)
     return buf;
 }
 
-static int range_check(pz_ctx *c, const pz_ydoc *doc, const pz_ynode *n,
+static int range_check(pz_ctx *c, const char *fn, const pz_ydoc *doc,
+                       const pz_ynode *n,
                        const pz_keydef *d, const char *what, double v)
 {
     char w[PZ_WHERE_LEN], rt[128];
@@ -325,7 +332,8 @@ static int range_check(pz_ctx *c, const pz_ydoc *doc, const pz_ynode *n,
         bad = 1;
     if (range_has_hi(d) && !(v <= d->max)) bad = 1;
     if (!bad) return PZ_OK;
-    return PZ_ERROR(c, PZ_ERR_INPUT, "%s: %s = %.60s is out of range: %s",
+    return PZ_ERROR_FN(c, PZ_ERR_INPUT, fn,
+                       "%s: %s = %.60s is out of range: %s",
                     pz_ynode_where(doc, n, w, sizeof(w)), what,
                     n->kind == PZ_Y_SCALAR ? n->str : "?",
                     range_text(d, rt, sizeof(rt)));
@@ -337,30 +345,34 @@ static const char *kind_name(pz_ykind k)
                                                        : "a scalar";
 }
 
-static int want_kind(pz_ctx *c, const pz_ydoc *doc, const pz_ynode *n,
+static int want_kind(pz_ctx *c, const char *fn, const pz_ydoc *doc,
+                     const pz_ynode *n,
                      const char *what, pz_ykind k, const char *a)
 {
     char w[PZ_WHERE_LEN];
     if (n->kind == k) return PZ_OK;
-    return PZ_ERROR(c, PZ_ERR_INPUT, "%s: %s must be %s, not %s",
+    return PZ_ERROR_FN(c, PZ_ERR_INPUT, fn, "%s: %s must be %s, not %s",
                     pz_ynode_where(doc, n, w, sizeof(w)), what, a,
                     kind_name(n->kind));
 }
 
-static int check_string(pz_ctx *c, const pz_ydoc *doc, const pz_ynode *n,
+static int check_string(pz_ctx *c, const char *fn, const pz_ydoc *doc,
+                        const pz_ynode *n,
                         const char *what)
 {
     char w[PZ_WHERE_LEN];
-    int st = want_kind(c, doc, n, what, PZ_Y_SCALAR, "a string");
+    int st = want_kind(c, fn, doc, n, what, PZ_Y_SCALAR, "a string");
     if (st != PZ_OK) return st;
     if (!n->quoted && n->str[0] == '\0')
-        return PZ_ERROR(c, PZ_ERR_INPUT, "%s: %s has no value (must be a "
+        return PZ_ERROR_FN(c, PZ_ERR_INPUT, fn,
+                           "%s: %s has no value (must be a "
                         "string)", pz_ynode_where(doc, n, w, sizeof(w)), what);
     return PZ_OK;
 }
 
 /* Check node n (at path 'what') against definition d. */
-static int check_value(pz_ctx *c, const pz_ydoc *doc, const pz_keydef *d,
+static int check_value(pz_ctx *c, const char *fn, const pz_ydoc *doc,
+                       const pz_keydef *d,
                        const char *what, const pz_ynode *n)
 {
     char item[PZ_PATH_LEN + 16];
@@ -370,38 +382,38 @@ static int check_value(pz_ctx *c, const pz_ydoc *doc, const pz_keydef *d,
     switch (d->type) {
     case PZ_KEY_REAL:
         if ((st = pz_ynode_real(c, doc, n, what, &v)) != PZ_OK) return st;
-        return range_check(c, doc, n, d, what, v);
+        return range_check(c, fn, doc, n, d, what, v);
     case PZ_KEY_INT:
         if ((st = pz_ynode_int(c, doc, n, what, &l)) != PZ_OK) return st;
-        return range_check(c, doc, n, d, what, (double)l);
+        return range_check(c, fn, doc, n, d, what, (double)l);
     case PZ_KEY_BOOL:
         return pz_ynode_bool(c, doc, n, what, &b);
     case PZ_KEY_STRING:
-        return check_string(c, doc, n, what);
+        return check_string(c, fn, doc, n, what);
     case PZ_KEY_REALS:
     case PZ_KEY_STRINGS:
-        st = want_kind(c, doc, n, what, PZ_Y_SEQ,
+        st = want_kind(c, fn, doc, n, what, PZ_Y_SEQ,
                        d->type == PZ_KEY_REALS ? "a sequence of numbers"
                                                : "a sequence of strings");
         for (k = 0; st == PZ_OK && k < n->n; k++) {
             snprintf(item, sizeof(item), "%s[%d]", what, k);
             if (d->type == PZ_KEY_STRINGS) {
-                st = check_string(c, doc, n->vals[k], item);
+                st = check_string(c, fn, doc, n->vals[k], item);
             } else {
                 st = pz_ynode_real(c, doc, n->vals[k], item, &v);
                 if (st == PZ_OK)
-                    st = range_check(c, doc, n->vals[k], d, item, v);
+                    st = range_check(c, fn, doc, n->vals[k], d, item, v);
             }
         }
         return st;
     case PZ_KEY_MAP:
-        return want_kind(c, doc, n, what, PZ_Y_MAP, "a mapping");
+        return want_kind(c, fn, doc, n, what, PZ_Y_MAP, "a mapping");
     case PZ_KEY_LIST:
-        return want_kind(c, doc, n, what, PZ_Y_SEQ, "a sequence");
+        return want_kind(c, fn, doc, n, what, PZ_Y_SEQ, "a sequence");
     case PZ_KEY_ANY:
         return PZ_OK;
     }
-    return PZ_ERROR(c, PZ_ERR_INTERNAL, "%s: bad key type %d", what,
+    return PZ_ERROR_FN(c, PZ_ERR_INTERNAL, fn, "%s: bad key type %d", what,
                     (int)d->type);
 }
 
@@ -439,7 +451,7 @@ static int def_validate(pz_ctx *c, const char *stage, const pz_keydef *d)
         int st;
         pz_ctx_init(&t);
         st = pz_yaml_load_value(&t, "default", d->dflt, &n);
-        if (st == PZ_OK) st = check_value(&t, NULL, d, d->path, n);
+        if (st == PZ_OK) st = check_value(&t, "default", NULL, d, d->path, n);
         pz_ynode_free(&t, n);
         if (st == PZ_ERR_NOMEM) return PZ_ERROR(c, PZ_ERR_NOMEM, "%s", t.msg);
         if (st != PZ_OK)
@@ -525,17 +537,18 @@ static int case_override(pz_ctx *c, pz_case *cs, int k)
     pz_ynode *val = NULL, *cur = cs->doc->root, *next;
     int st = PZ_OK, i;
     if (eq == NULL)
-        return PZ_ERROR(c, PZ_ERR_INPUT,
+        return PZ_ERROR_FN(c, PZ_ERR_INPUT, LOAD_FN,
                         "%s: no '=' (write --set section.key=value)", origin);
     if (eq == ov)
-        return PZ_ERROR(c, PZ_ERR_INPUT,
+        return PZ_ERROR_FN(c, PZ_ERR_INPUT, LOAD_FN,
                         "%s: empty key (write --set section.key=value)",
                         origin);
     key = pz_asprintf(c, "%.*s", (int)(eq - ov), ov);
     if (key == NULL) return PZ_ERR_NOMEM;
     if (key[0] == '.' || key[strlen(key) - 1] == '.' ||
         strstr(key, "..") != NULL) {
-        st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: empty component in key '%s'",
+        st = PZ_ERROR_FN(c, PZ_ERR_INPUT, LOAD_FN,
+                         "%s: empty component in key '%s'",
                       origin, key);
         goto done;
     }
@@ -556,12 +569,14 @@ static int case_override(pz_ctx *c, pz_case *cs, int k)
             if ((st = pz_ymap_set(c, cur, p, next)) != PZ_OK) goto done;
             cur->keys[cur->n - 1]->origin = origin;
         } else if (next == NULL) {
-            st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: '%s' has no item %s (%s)",
+            if (p > key) p[-1] = '\0';      /* key: the parent path */
+            st = PZ_ERROR_FN(c, PZ_ERR_INPUT, LOAD_FN,
+                             "%s: '%s' has no item %s (%s)",
                           origin, key, p,
                           pz_ynode_where(cs->doc, cur, w, sizeof(w)));
             goto done;
         } else if (next->kind == PZ_Y_SCALAR) {
-            st = PZ_ERROR(c, PZ_ERR_INPUT,
+            st = PZ_ERROR_FN(c, PZ_ERR_INPUT, LOAD_FN,
                           "%s: '%s' is not a mapping (%s)", origin, key,
                           pz_ynode_where(cs->doc, next, w, sizeof(w)));
             goto done;
@@ -588,7 +603,8 @@ static int case_override(pz_ctx *c, pz_case *cs, int k)
         }
     }
     p[-1] = '\0';
-    st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: '%s' is a sequence with no item %s "
+    st = PZ_ERROR_FN(c, PZ_ERR_INPUT, LOAD_FN,
+                     "%s: '%s' is a sequence with no item %s "
                   "(%s)", origin, key, p,
                   pz_ynode_where(cs->doc, cur, w, sizeof(w)));
 done:
@@ -605,7 +621,7 @@ int pz_case_load(pz_ctx *c, const char *path, const char *const *overrides,
     int st = PZ_OK, k;
     *cs = NULL;
     if (path == NULL || noverrides < 0 || (noverrides > 0 && !overrides))
-        return PZ_ERROR(c, PZ_ERR_INTERNAL, "bad arguments");
+        return PZ_ERROR_FN(c, PZ_ERR_INTERNAL, LOAD_FN, "bad arguments");
     s = (pz_case *)pz_calloc(c, 1, sizeof(pz_case));
     if (s == NULL) return PZ_ERR_NOMEM;
     s->path = pz_strdup(c, path);
@@ -615,7 +631,7 @@ int pz_case_load(pz_ctx *c, const char *path, const char *const *overrides,
     }
     if ((st = pz_yaml_load_file(c, path, &s->doc)) != PZ_OK) goto done;
     if (s->doc->root->kind != PZ_Y_MAP) {
-        st = PZ_ERROR(c, PZ_ERR_INPUT,
+        st = PZ_ERROR_FN(c, PZ_ERR_INPUT, LOAD_FN,
                       "%s: a case file is a mapping of sections, not %s",
                       pz_ynode_where(s->doc, s->doc->root, w, sizeof(w)),
                       kind_name(s->doc->root->kind));
@@ -649,7 +665,7 @@ done:
     return st;
 }
 
-/* ---- checking ------------------------------------------------------------ */
+/* ---- checking ------------------------------------------------------ */
 
 typedef struct walker {
     pz_ctx *c;
@@ -729,7 +745,7 @@ static int unknown_key(walker *w, const pz_ynode *key)
             hk += (size_t)m;
         }
     }
-    return PZ_ERROR(w->c, PZ_ERR_INPUT,
+    return PZ_ERROR_FN(w->c, PZ_ERR_INPUT, CHECK_FN,
                     "%s: unknown key '%s' in section '%.*s'%s",
                     pz_ynode_where(w->cs->doc, key, where, sizeof(where)),
                     cpath_str(&w->p, path, sizeof(path)), (int)w->p.len[0],
@@ -751,7 +767,7 @@ static int walk_required(walker *w, const pz_ynode *m, const pz_ynode *at)
             continue;
         snprintf(name, sizeof(name), "%.*s", (int)nxl, nx);
         if (pz_ymap_get(m, name) == NULL)
-            return PZ_ERROR(w->c, PZ_ERR_INPUT,
+            return PZ_ERROR_FN(w->c, PZ_ERR_INPUT, CHECK_FN,
                             "%s: missing required key '%s.%s'",
                             pz_ynode_where(w->cs->doc, at, where,
                                            sizeof(where)),
@@ -767,13 +783,14 @@ static int walk_map(walker *w, const pz_ynode *m, const pz_ynode *at)
     for (k = 0; k < m->n; k++) {
         const pz_ynode *key = m->keys[k];
         if (strchr(key->str, '.') != NULL)
-            return PZ_ERROR(w->c, PZ_ERR_INPUT,
+            return PZ_ERROR_FN(w->c, PZ_ERR_INPUT, CHECK_FN,
                             "%s: key '%.80s' contains '.', which separates "
                             "the components of key paths",
                             pz_ynode_where(w->cs->doc, key, where,
                                            sizeof(where)), key->str);
         if (push_key(w, key->str) != 0)
-            return PZ_ERROR(w->c, PZ_ERR_INPUT, "%s: nesting too deep",
+            return PZ_ERROR_FN(w->c, PZ_ERR_INPUT, CHECK_FN,
+                               "%s: nesting too deep",
                             pz_ynode_where(w->cs->doc, key, where,
                                            sizeof(where)));
         if (reg_find(w->r, &w->p) != NULL || reg_prefix(w->r, &w->p))
@@ -792,7 +809,8 @@ static int walk_seq(walker *w, const pz_ynode *s)
     int k, st = PZ_OK;
     for (k = 0; k < s->n && st == PZ_OK; k++) {
         if (push_index(w, k) != 0)
-            return PZ_ERROR(w->c, PZ_ERR_INPUT, "%s: nesting too deep",
+            return PZ_ERROR_FN(w->c, PZ_ERR_INPUT, CHECK_FN,
+                               "%s: nesting too deep",
                             pz_ynode_where(w->cs->doc, s, where,
                                            sizeof(where)));
         if (reg_find(w->r, &w->p) != NULL || reg_prefix(w->r, &w->p))
@@ -810,18 +828,19 @@ static int walk_node(walker *w, const pz_ynode *n, const pz_ynode *at)
     int st, kind;
     cpath_str(&w->p, path, sizeof(path));
     if (d != NULL) {
-        if ((st = check_value(w->c, w->cs->doc, d, path, n)) != PZ_OK)
-            return st;
+        st = check_value(w->c, CHECK_FN, w->cs->doc, d, path, n);
+        if (st != PZ_OK) return st;
         if (d->type == PZ_KEY_MAP) return walk_map(w, n, at);
         if (d->type == PZ_KEY_LIST) return walk_seq(w, n);
         return PZ_OK;
     }
     kind = reg_prefix(w->r, &w->p) - 1;
     if (kind == PZ_Y_SEQ) {
-        st = want_kind(w->c, w->cs->doc, n, path, PZ_Y_SEQ, "a sequence");
+        st = want_kind(w->c, CHECK_FN, w->cs->doc, n, path, PZ_Y_SEQ,
+                       "a sequence");
         return st != PZ_OK ? st : walk_seq(w, n);
     }
-    st = want_kind(w->c, w->cs->doc, n, path, PZ_Y_MAP, "a mapping");
+    st = want_kind(w->c, CHECK_FN, w->cs->doc, n, path, PZ_Y_MAP, "a mapping");
     return st != PZ_OK ? st : walk_map(w, n, at);
 }
 
@@ -844,7 +863,7 @@ int pz_case_check(pz_ctx *c, pz_case *cs, const pz_registry *reg)
     const pz_keydef *d;
     int k, st = PZ_OK;
     if (cs == NULL || cs->doc == NULL || reg == NULL)
-        return PZ_ERROR(c, PZ_ERR_INTERNAL, "bad arguments");
+        return PZ_ERROR_FN(c, PZ_ERR_INTERNAL, CHECK_FN, "bad arguments");
     cs->reg = reg;
     root = cs->doc->root;
     memset(&w, 0, sizeof(w));
@@ -865,7 +884,7 @@ int pz_case_check(pz_ctx *c, pz_case *cs, const pz_registry *reg)
                     best = pz_sections[i].section;
                 }
             }
-            return PZ_ERROR(c, PZ_ERR_INPUT,
+            return PZ_ERROR_FN(c, PZ_ERR_INPUT, CHECK_FN,
                             "%s: unknown section '%.80s'; did you mean "
                             "'%s'?", where, sec, best);
         }
@@ -876,7 +895,7 @@ int pz_case_check(pz_ctx *c, pz_case *cs, const pz_registry *reg)
         }
         if (!section_declared(reg, sec)) {
             if (owner[0] == '\0') {             /* name, description */
-                st = want_kind(c, cs->doc, val, sec, PZ_Y_SCALAR,
+                st = want_kind(c, CHECK_FN, cs->doc, val, sec, PZ_Y_SCALAR,
                                "a scalar");
                 if (st != PZ_OK) return st;
             } else {
@@ -899,7 +918,7 @@ int pz_case_check(pz_ctx *c, pz_case *cs, const pz_registry *reg)
             !pz_registry_has_stage(reg, owner))
             continue;
         if (pz_ymap_get(root, d->path) == NULL)
-            return PZ_ERROR(c, PZ_ERR_INPUT,
+            return PZ_ERROR_FN(c, PZ_ERR_INPUT, CHECK_FN,
                             "%s: missing required section '%s'",
                             cs->doc->path, d->path);
     }
@@ -918,22 +937,22 @@ static int get_prep(pz_ctx *c, const pz_case *cs, const char *path,
     *d = NULL;
     *n = NULL;
     if (cs == NULL || path == NULL)
-        return PZ_ERROR(c, PZ_ERR_INTERNAL, "%s: bad arguments", fn);
+        return PZ_ERROR_FN(c, PZ_ERR_INTERNAL, fn, "bad arguments");
     if (cs->reg == NULL)
-        return PZ_ERROR(c, PZ_ERR_INTERNAL,
-                        "%s('%s'): call pz_case_check first", fn, path);
+        return PZ_ERROR_FN(c, PZ_ERR_INTERNAL, fn,
+                        "'%s': call pz_case_check first", path);
     *d = pz_registry_find(cs->reg, path);
     if (*d == NULL)
-        return PZ_ERROR(c, PZ_ERR_INTERNAL,
-                        "%s: '%s' is not a declared key (add it to the "
-                        "stage's key table)", fn, path);
+        return PZ_ERROR_FN(c, PZ_ERR_INTERNAL, fn,
+                        "'%s' is not a declared key (add it to the "
+                        "stage's key table)", path);
     if (!(mask & (1u << (*d)->type)))
-        return PZ_ERROR(c, PZ_ERR_INTERNAL,
-                        "%s: '%s' is declared with another type (%d)", fn,
+        return PZ_ERROR_FN(c, PZ_ERR_INTERNAL, fn,
+                        "'%s' is declared with another type (%d)",
                         path, (int)(*d)->type);
     *n = pz_ynode_at(cs->doc->root, path);
     if (*n == NULL && (*d)->dflt == NULL)
-        return PZ_ERROR(c, PZ_ERR_INPUT, "%s: missing %skey '%s'%s",
+        return PZ_ERROR_FN(c, PZ_ERR_INPUT, fn, "%s: missing %skey '%s'%s",
                         pz_case_where(cs, path, w, sizeof(w)),
                         (*d)->required ? "required " : "", path,
                         (*d)->required ? "" : " (it has no default)");
@@ -965,7 +984,7 @@ int pz_case_real(pz_ctx *c, const pz_case *cs, const char *path, double *v)
         n = &t;
     }
     if ((st = pz_ynode_real(c, cs->doc, n, path, v)) != PZ_OK) return st;
-    return range_check(c, cs->doc, n, d, path, *v);
+    return range_check(c, "pz_case_real", cs->doc, n, d, path, *v);
 }
 
 int pz_case_int(pz_ctx *c, const pz_case *cs, const char *path, long *v)
@@ -980,7 +999,7 @@ int pz_case_int(pz_ctx *c, const pz_case *cs, const char *path, long *v)
         n = &t;
     }
     if ((st = pz_ynode_int(c, cs->doc, n, path, v)) != PZ_OK) return st;
-    return range_check(c, cs->doc, n, d, path, (double)*v);
+    return range_check(c, "pz_case_int", cs->doc, n, d, path, (double)*v);
 }
 
 int pz_case_bool(pz_ctx *c, const pz_case *cs, const char *path, int *v)
@@ -1010,7 +1029,8 @@ int pz_case_string(pz_ctx *c, const pz_case *cs, const char *path,
         *v = d->dflt;
         return PZ_OK;
     }
-    if ((st = check_string(c, cs->doc, n, path)) != PZ_OK) return st;
+    st = check_string(c, "pz_case_string", cs->doc, n, path);
+    if (st != PZ_OK) return st;
     *v = n->str;
     return PZ_OK;
 }
@@ -1033,7 +1053,8 @@ int pz_case_reals(pz_ctx *c, const pz_case *cs, const char *path, double **v,
             return st;
         node = tmp;
     }
-    if ((st = check_value(c, cs->doc, d, path, node)) != PZ_OK) goto done;
+    st = check_value(c, "pz_case_reals", cs->doc, d, path, node);
+    if (st != PZ_OK) goto done;
     x = (double *)pz_malloc(c, (size_t)node->n, sizeof(double));
     if (x == NULL) {
         st = PZ_ERR_NOMEM;

@@ -33,6 +33,10 @@
 
 enum { PZ_YAML_MAX_DEPTH = 200, PZ_YAML_MAX_KEY = 1000 };
 
+/* Errors named after the public entry point (not the static helper). */
+#define PZ_ERROR_FN(c, st, fn, ...) \
+    pz_error_at((c), (st), (fn), __FILE__, __LINE__, __VA_ARGS__)
+
 /* ---- nodes --------------------------------------------------------- */
 
 static pz_ynode *ynode_alloc(pz_ctx *c, pz_ykind kind)
@@ -363,23 +367,24 @@ static const char *kind_name(pz_ykind k)
 }
 
 /* Refuse what is not a plain, non-empty scalar; 'a' is "a number" etc. */
-static int scalar_ok(pz_ctx *c, const pz_ydoc *doc, const pz_ynode *node,
-                     const char *what, const char *a)
+static int scalar_ok(pz_ctx *c, const char *fn, const pz_ydoc *doc,
+                     const pz_ynode *node, const char *what, const char *a)
 {
     char w[512];
     if (node == NULL)
-        return PZ_ERROR(c, PZ_ERR_INTERNAL, "%s: no node", what);
+        return PZ_ERROR_FN(c, PZ_ERR_INTERNAL, fn, "%s: no node", what);
     pz_ynode_where(doc, node, w, sizeof(w));
     if (node->kind != PZ_Y_SCALAR)
-        return PZ_ERROR(c, PZ_ERR_INPUT, "%s: %s must be %s, not %s", w, what,
-                        a, kind_name(node->kind));
+        return PZ_ERROR_FN(c, PZ_ERR_INPUT, fn, "%s: %s must be %s, not %s",
+                           w, what, a, kind_name(node->kind));
     if (node->quoted)
-        return PZ_ERROR(c, PZ_ERR_INPUT,
-                        "%s: %s must be %s, not the quoted string \"%.60s\" "
-                        "(remove the quotes)", w, what, a, node->str);
+        return PZ_ERROR_FN(c, PZ_ERR_INPUT, fn,
+                           "%s: %s must be %s, not the quoted string "
+                           "\"%.60s\" (remove the quotes)", w, what, a,
+                           node->str);
     if (node->str[0] == '\0')
-        return PZ_ERROR(c, PZ_ERR_INPUT, "%s: %s has no value (must be %s)",
-                        w, what, a);
+        return PZ_ERROR_FN(c, PZ_ERR_INPUT, fn,
+                           "%s: %s has no value (must be %s)", w, what, a);
     return PZ_OK;
 }
 
@@ -389,7 +394,7 @@ int pz_ynode_real(pz_ctx *c, const pz_ydoc *doc, const pz_ynode *node,
     char w[512], *end;
     const char *s;
     double x;
-    int st = scalar_ok(c, doc, node, what, "a number");
+    int st = scalar_ok(c, "pz_ynode_real", doc, node, what, "a number");
     if (st != PZ_OK) return st;
     s = node->str;
     pz_ynode_where(doc, node, w, sizeof(w));
@@ -418,7 +423,7 @@ int pz_ynode_int(pz_ctx *c, const pz_ydoc *doc, const pz_ynode *node,
     char w[512], *end;
     const char *s;
     long x;
-    int st = scalar_ok(c, doc, node, what, "an integer");
+    int st = scalar_ok(c, "pz_ynode_int", doc, node, what, "an integer");
     if (st != PZ_OK) return st;
     s = node->str;
     pz_ynode_where(doc, node, w, sizeof(w));
@@ -456,7 +461,8 @@ int pz_ynode_bool(pz_ctx *c, const pz_ydoc *doc, const pz_ynode *node,
                   const char *what, int *v)
 {
     char w[512];
-    int b, st = scalar_ok(c, doc, node, what, "true or false");
+    int b, st = scalar_ok(c, "pz_ynode_bool", doc, node, what,
+                                 "true or false");
     if (st != PZ_OK) return st;
     b = bool_word(node->str);
     if (b < 0)
@@ -498,10 +504,16 @@ static int yp_fail(yparse *s, yaml_mark_t m, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(what, sizeof(what), fmt, ap);
     va_end(ap);
+    if (s->origin != NULL && m.index >= s->len)
+        return PZ_ERROR_FN(s->c, PZ_ERR_INPUT, "pz_yaml_load_value",
+                           "%s: %s (at the end of the value)", s->origin,
+                           what);
     if (s->origin != NULL)
-        return PZ_ERROR(s->c, PZ_ERR_INPUT, "%s: %s (column %d of the value)",
-                        s->origin, what, yp_col(m));
-    return PZ_ERROR(s->c, PZ_ERR_INPUT, "%s:%d:%d: %s", s->name,
+        return PZ_ERROR_FN(s->c, PZ_ERR_INPUT, "pz_yaml_load_value",
+                           "%s: %s (column %d of the value)", s->origin,
+                           what, yp_col(m));
+    return PZ_ERROR_FN(s->c, PZ_ERR_INPUT, "pz_yaml_load", "%s:%d:%d: %s",
+                       s->name,
                     yp_line(m), yp_col(m), what);
 }
 
@@ -513,7 +525,8 @@ static int yp_syntax(yparse *s)
     char ctx[256] = "";
     const char *hint = "";
     if (p->error == YAML_MEMORY_ERROR)
-        return PZ_ERROR(s->c, PZ_ERR_NOMEM, "%s: libyaml ran out of memory",
+        return PZ_ERROR_FN(s->c, PZ_ERR_NOMEM, "pz_yaml_load",
+                           "%s: libyaml ran out of memory",
                         s->name);
     if (p->problem_mark.index < s->len &&
         s->buf[p->problem_mark.index] == '\t')
@@ -697,7 +710,7 @@ static int yp_run(pz_ctx *c, const char *name, const char *origin,
         if (origin != NULL) n->origin = origin;
         goto done;
     }
-    if ((st = yp_next(&s)) != PZ_OK) goto done;            /* after DOC_START */
+    if ((st = yp_next(&s)) != PZ_OK) goto done;            /* the root */
     if ((st = yp_node(&s, 0, &n)) != PZ_OK) goto done;
     if ((st = yp_next(&s)) != PZ_OK) goto done;            /* DOCUMENT_END */
     if ((st = yp_next(&s)) != PZ_OK) goto done;
@@ -820,7 +833,7 @@ void pz_ydoc_free(pz_ctx *c, pz_ydoc **doc)
     *doc = NULL;
 }
 
-/* ---- emitting ------------------------------------------------------------ */
+/* ---- emitting --------------------------------------------------------- */
 
 typedef struct ybuf {
     pz_ctx *c;
@@ -945,8 +958,8 @@ static void yb_quoted(ybuf *b, const char *s)
         unsigned long cp;
         int n = utf8_decode(p, &cp);
         if (n == 0) {
-            b->st = PZ_ERROR(b->c, PZ_ERR_INPUT,
-                             "cannot write '%.60s': not valid UTF-8", s);
+            b->st = PZ_ERROR_FN(b->c, PZ_ERR_INPUT, "pz_yaml_emit",
+                                "cannot write '%.60s': not valid UTF-8", s);
             return;
         }
         esc[0] = '\0';
@@ -978,7 +991,7 @@ static void yb_scalar(ybuf *b, const pz_ynode *n, int is_key)
 {
     if (is_key && strlen(n->str) > PZ_YAML_MAX_KEY) {
         if (b->st == PZ_OK)
-            b->st = PZ_ERROR(b->c, PZ_ERR_INPUT,
+            b->st = PZ_ERROR_FN(b->c, PZ_ERR_INPUT, "pz_yaml_emit",
                              "cannot write a key of %zu bytes (at most %d): "
                              "'%.40s...'", strlen(n->str), PZ_YAML_MAX_KEY,
                              n->str);

@@ -1,0 +1,5 @@
+mesh: plate.geo
+design:
+  T: 1.0e-3
+  R: 10
+  T: 2.0e-3

@@ -1,0 +1,2 @@
+mesh: plate.geo
+design: {T: 1.0e-3, R: [10

@@ -1,0 +1,3 @@
+mesh: plate.geo
+design:
+	T: 1.0e-3

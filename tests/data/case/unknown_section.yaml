@@ -1,0 +1,3 @@
+mesh: plate.geo
+desing:
+  T: 1.0e-3

@@ -1,0 +1,4 @@
+mesh: plate.geo
+design:
+  T: 1.0e-3
+  R: ten
