@@ -2,7 +2,8 @@ add_library(pz_core
   src/ctx.c
   src/dense.c
   src/mm.c
-  # core-yaml: src/yaml.c src/case.c   core-stage: src/hash.c src/stage.c src/pipeline.c
+  src/yaml.c src/case.c
+  # core-stage: src/hash.c src/stage.c src/pipeline.c
   )
 add_library(piezoshell::core ALIAS pz_core)
 target_include_directories(pz_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
