@@ -1,5 +1,3 @@
 # runtime unit tests (see tests/CMakeLists.txt for the loop that builds them)
-set(PZ_UNITS_runtime plant)
+set(PZ_UNITS_runtime plant loop)
 set(PZ_LIBS_runtime pz_runtime_host pz_design m)
-set(PZ_EXTRA_runtime_loop ${CMAKE_CURRENT_SOURCE_DIR}/support/rt_refctrl.c)
-set(PZ_EXTRA_runtime_sim ${CMAKE_CURRENT_SOURCE_DIR}/support/rt_refctrl.c)
