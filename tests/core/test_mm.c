@@ -487,6 +487,42 @@ static void test_banner_case_variants(void **state)
     }
 }
 
+static void test_synthetic_rewrite_identical(void **state)
+{
+    /* the committed synthetic model (tests/data/synthetic, written by
+     * generate.py with its own %.17g writer) reads, and writing it again
+     * with its comment gives the same bytes */
+    static const char *const files[] = {
+        "tests/data/synthetic/reduce/A.mtx",
+        "tests/data/synthetic/reduce/freq_hz.mtx",
+        "tests/data/synthetic/reduce/truth/A.mtx",
+        "tests/data/synthetic/design/Ac.mtx",
+        "tests/data/synthetic/design/L.mtx"};
+    pz_ctx *c = (pz_ctx *)*state;
+    const char *dir = pz_test_tmpdir("synthetic");
+    char out[4200], src[4200];
+    size_t k;
+    tmp_path(out, sizeof(out), dir, "re.mtx");
+    for (k = 0; k < sizeof(files) / sizeof(files[0]); k++) {
+        pz_mat *A = NULL;
+        size_t len;
+        char *text, *c0, *c1;
+        snprintf(src, sizeof(src), "%s", pz_test_src(files[k]));
+        assert_int_equal(pz_mm_read_dense(c, src, &A), PZ_OK);
+        text = read_all(src, &len);
+        c0 = strstr(text, "\n% ");             /* the one comment line */
+        assert_non_null(c0);
+        c0 += 3;
+        c1 = strchr(c0, '\n');
+        assert_non_null(c1);
+        *c1 = '\0';
+        assert_int_equal(pz_mm_write_dense(c, out, A, c0), PZ_OK);
+        free(text);
+        assert_same_files(src, out);
+        pz_mat_free(c, &A);
+    }
+}
+
 /* ---- pz_sparse operations ------------------------------------------- */
 
 static void test_from_triplets(void **state)
@@ -1114,6 +1150,7 @@ int main(void)
         T(test_scipy_style_file),
         T(test_banner_case_variants),
         T(test_lenient_forms),
+        T(test_synthetic_rewrite_identical),
         T(test_from_triplets),
         T(test_from_triplets_bad_index),
         T(test_gaxpy_and_to_dense),
