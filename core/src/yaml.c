@@ -20,6 +20,9 @@
  * Memory: the tree through pz_malloc; libyaml allocates with malloc, and
  * its parser and event objects are deleted on every path.
  */
+#if !defined(_GNU_SOURCE) && !defined(_POSIX_C_SOURCE)
+#define _POSIX_C_SOURCE 200809L   /* fileno */
+#endif
 #include "core/yaml.h"
 
 #include <errno.h>
@@ -517,6 +520,21 @@ static int yp_fail(yparse *s, yaml_mark_t m, const char *fmt, ...)
                     yp_line(m), yp_col(m), what);
 }
 
+/* Is the character at mark m a tab?  libyaml's marks count characters,
+ * not bytes: walk m.line line feeds, then m.column UTF-8 characters. */
+static int yp_is_tab(const yparse *s, yaml_mark_t m)
+{
+    size_t i = 0, line = 0, col = 0;
+    while (i < s->len && line < m.line)
+        if (s->buf[i++] == '\n') line++;
+    while (i < s->len && col < m.column) {
+        i++;
+        while (i < s->len && (s->buf[i] & 0xc0) == 0x80) i++;
+        col++;
+    }
+    return i < s->len && s->buf[i] == '\t';
+}
+
 /* A libyaml error, with its problem, position and context. */
 static int yp_syntax(yparse *s)
 {
@@ -528,8 +546,7 @@ static int yp_syntax(yparse *s)
         return PZ_ERROR_FN(s->c, PZ_ERR_NOMEM, "pz_yaml_load",
                            "%s: libyaml ran out of memory",
                         s->name);
-    if (p->problem_mark.index < s->len &&
-        s->buf[p->problem_mark.index] == '\t')
+    if (yp_is_tab(s, p->problem_mark))
         hint = " (a tab: YAML indents with spaces only)";
     if (p->context != NULL) {
         if (s->origin != NULL)

@@ -226,6 +226,9 @@ static void test_bad_files(void **state)
                  "3 column 3)");
     case_expect(c, data("alias.yaml"), NULL, 0, PZ_ERR_INPUT,
                  "alias.yaml:3:6: anchors (&t) are not supported");
+    case_expect(c, tmp_case("mesh: m\ndesign:\n  T: 1\n  R: *t\n"), NULL, 0,
+                PZ_ERR_INPUT,
+                "case.yaml:4:6: aliases (*t) are not supported");
     case_expect(c, data("tab.yaml"), NULL, 0, PZ_ERR_INPUT,
                  "tab.yaml:3:1: found character that cannot start any "
                  "token (a tab");

@@ -131,6 +131,9 @@ static void test_refusals(void **state)
     /* a tab in the indentation, at 2:1 */
     parse_bad(c, "a:\n\tb: 1\n", PZ_ERR_INPUT,
               "t.yaml:2:1: |cannot start any token|a tab");
+    /* the same after non-ASCII text (marks count characters) */
+    parse_bad(c, "\xc3\xbc\xc3\xbc: 1\na:\n\tb: 1\n", PZ_ERR_INPUT,
+              "t.yaml:3:1: |a tab");
     /* bad indentation */
     parse_bad(c, "a: 1\nb:\n  c: 2\n   d: 3\n", PZ_ERR_INPUT,
               "t.yaml:4:5: |mapping values are not allowed");

@@ -22,8 +22,8 @@
  * parent path and a key; the value is parsed as a YAML flow scalar or
  * collection (so --set design.frequencies=[9.573] works) and replaces or adds
  * that key before checking.  Every getter reports errors as
- * "case.yaml:12:5: design.R = -1 is out of range (0, inf)" or, for an
- * override, "--set design.R=-1: ...".
+ * "case.yaml:12:5: design.R = -1 is out of range: must be > 0" or, for an
+ * override, "--set design.R=-1: design.R = -1 is out of range: ...".
  */
 #ifndef PZ_CASE_H
 #define PZ_CASE_H

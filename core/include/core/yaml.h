@@ -45,9 +45,12 @@ typedef struct pz_ynode pz_ynode;
 struct pz_ynode {
     pz_ykind kind;
     char *str;          /* scalar text (NUL-terminated); NULL otherwise     */
-    int quoted;         /* scalar was quoted in the source ('...' or "...") */
-    int line, col;      /* 1-based position in the source; 0 if built or
-                           set from the command line                       */
+    int quoted;         /* scalar was quoted in the source ('...' or "...")
+                           or built by pz_ynode_new_str: a string, even if
+                           its text reads as a number                      */
+    int line, col;      /* 1-based position in the source (col counts
+                           characters); 0 if built or set from the
+                           command line                                    */
     const char *origin; /* NULL: from the document's file; otherwise a
                            description such as "--set design.R=5"          */
     int n;              /* number of children                              */
