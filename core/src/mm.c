@@ -562,6 +562,14 @@ static int mm_size(mm_scan *s, const mm_hdr *h, int64_t *m, int64_t *n,
 
 /* ---- array body ----------------------------------------------------- */
 
+/* "value k (row i, column j)", 1-based, for messages. */
+static const char *mm_item(char out[96], int64_t k, int64_t i, int64_t j)
+{
+    snprintf(out, 96, "value %lld (row %lld, column %lld)",
+             (long long)(k + 1), (long long)(i + 1), (long long)(j + 1));
+    return out;
+}
+
 /* Values in column-major order, one per line; symmetric: the lower
  * triangle column by column, mirrored into D. */
 static int mm_array_body(mm_scan *s, const mm_hdr *h, int64_t m, int64_t n,
@@ -571,13 +579,13 @@ static int mm_array_body(mm_scan *s, const mm_hdr *h, int64_t m, int64_t n,
     char tok[48], item[96];
     int64_t count = h->symmetric ? n * (n + 1) / 2 : m * n, k = 0, i, j;
     size_t left = s->len - s->pos;
-    int st, ntok;
+    int st = PZ_OK, ntok;
     *D = NULL;
     /* each value takes at least 2 bytes ("1\n", the last one may lack the
      * newline): allocate only when the declared count can be there */
     if ((uint64_t)count <= ((uint64_t)left + 1) / 2) {
         st = pz_mat_new(s->c, (int)m, (int)n, D);
-        if (st != PZ_OK) return st;
+        if (st != PZ_OK) goto done;
     }
     i = 0;
     j = 0;
@@ -588,7 +596,7 @@ static int mm_array_body(mm_scan *s, const mm_hdr *h, int64_t m, int64_t n,
         if (ntok == 0) continue;                  /* blank line */
         if (t[0][0][0] == '%') {
             st = mm_comment_err(s);
-            goto fail;
+            goto done;
         }
         if (k == count) {
             st = mm_err(s, s->line, "extra value '%s' beyond the %lld "
@@ -596,20 +604,18 @@ static int mm_array_body(mm_scan *s, const mm_hdr *h, int64_t m, int64_t n,
                         mm_show(t[0][0], t[0][1], tok), (long long)count,
                         (long long)m, (long long)n,
                         h->symmetric ? ", lower triangle" : "");
-            goto fail;
+            goto done;
         }
-        snprintf(item, sizeof(item), "value %lld (row %lld, column %lld)",
-                 (long long)(k + 1), (long long)(i + 1), (long long)(j + 1));
         if (ntok > 1) {
             st = mm_err(s, s->line, "trailing garbage '%s' after %s (one "
                         "value per line)", mm_show(t[1][0], t[1][1], tok),
-                        item);
-            goto fail;
+                        mm_item(item, k, i, j));
+            goto done;
         }
         r = mm_dbl(t[0][0], t[0][1], &v);
         if (r != MM_NUM_OK) {
-            st = mm_val_err(s, r, item, t[0][0], t[0][1]);
-            goto fail;
+            st = mm_val_err(s, r, mm_item(item, k, i, j), t[0][0], t[0][1]);
+            goto done;
         }
         if (*D != NULL) {
             PZ_AT(*D, i, j) = v;                  /* A(i,j) */
@@ -626,13 +632,12 @@ static int mm_array_body(mm_scan *s, const mm_hdr *h, int64_t m, int64_t n,
                     "declared (%lld x %lld%s): truncated", (long long)k,
                     (long long)count, (long long)m, (long long)n,
                     h->symmetric ? ", lower triangle" : "");
-        goto fail;
+        goto done;
     }
     if (*D == NULL) /* impossible: the count did not fit but was there */
-        return PZ_ERROR(s->c, PZ_ERR_INTERNAL, "%s: size check", s->name);
-    return PZ_OK;
-fail:
-    pz_mat_free(s->c, D);
+        st = PZ_ERROR(s->c, PZ_ERR_INTERNAL, "%s: size check", s->name);
+done:
+    if (st != PZ_OK) pz_mat_free(s->c, D);
     return st;
 }
 
