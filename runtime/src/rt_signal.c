@@ -170,6 +170,7 @@ double rt_excitation_next(rt_excitation *e, double t)
 {
     switch (e->kind) {
     case RT_EX_SINE:
+        if (e->t1 > e->t0 && (t < e->t0 || t >= e->t1)) return 0.0;
         return e->amplitude * sin(2.0 * RT_PI * e->f * t + e->phase);
     case RT_EX_CHIRP: {
         double tau, rate;

@@ -1,3 +1,6 @@
 # runtime unit tests (see tests/CMakeLists.txt for the loop that builds them)
-set(PZ_UNITS_runtime plant loop)
+# tests/support/rt_refctrl.c: the reference double controller (development
+# stand-in for the generated code, same API contract).
+set(PZ_UNITS_runtime plant loop sim)
 set(PZ_LIBS_runtime pz_runtime_host pz_design m)
+set(PZ_EXTRA_runtime_sim ${CMAKE_CURRENT_SOURCE_DIR}/support/rt_refctrl.c)

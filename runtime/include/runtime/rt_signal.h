@@ -2,7 +2,7 @@
  * random number generator, for the host simulator.
  *
  * Excitations (the sum of a list, as the case's sim.excitation):
- *   sine:  a sin(2 pi f t + phase)
+ *   sine:  a sin(2 pi f t + phase), optionally only in a window [t0, t1)
  *   chirp: a sin(phi(t)), linear sweep f0 -> f1 over [t0, t1]
  *          (phi' = 2 pi f(t)), zero outside the window;
  *   noise: Gaussian white noise at the sub-step rate through a band-pass
@@ -59,7 +59,8 @@ typedef struct rt_excitation {
     double f;              /* sine: Hz                                      */
     double phase;          /* sine: rad                                     */
     double f0, f1;         /* chirp: start and end frequency, Hz             */
-    double t0, t1;         /* chirp: window (s); noise: window (t1 <= t0: all) */
+    double t0, t1;         /* window (s): chirp: the sweep; sine, noise:
+                              on in [t0, t1), t1 <= t0: always           */
     double f_lo, f_hi;     /* noise: band edges (Hz; f_lo 0: low-pass only)  */
     uint64_t seed;         /* noise                                          */
     /* noise state (rt_excitation_prepare) */
