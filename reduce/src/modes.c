@@ -12,6 +12,8 @@
  *   - after each run a Rayleigh-Ritz step on all vectors found (LAPACKE
  *     dsygvd on Phi' K Phi, Phi' M Phi) makes the set M-orthonormal and
  *     sorts it;
+ *   - at the end one step of inverse iteration on every vector and a last
+ *     Rayleigh-Ritz (see the comment there);
  *   - every kept pair is checked (relative residual, M-orthonormality).
  * Workspace: K Phi and M Phi (2 n k doubles), the k x k projections, the
  * factor of A, and Spectra's n x ncv basis.
@@ -28,6 +30,7 @@
 
 #define RD_RIGID_RTOL 1e-12   /* |lambda| below this * max K_jj/M_jj: rigid */
 #define RD_SIGMA_FLOOR 1e-10  /* |sigma| at least this * max K_jj/M_jj       */
+#define RD_SIGMA_AUTO 39.47841760435743 /* (2 pi 1 Hz)^2, rad^2/s^2         */
 #define RD_COUNT_GAP 1e-6     /* count point above the highest mode wanted  */
 
 static double rd_now(void)
@@ -42,7 +45,8 @@ void rd_modes_opts_init(rd_modes_opts *o)
     memset(o, 0, sizeof *o);
     o->select = RD_SELECT_COUNT;
     o->count = 1;
-    o->tol = 1e-8;
+    o->tol = 1e-6;
+    o->lanczos_tol = 1e-10;
     o->maxit = 1000;
     o->max_restarts = 3;
 }
@@ -208,6 +212,9 @@ static int rd_check_opts(pz_ctx *c, const rd_modes_opts *o)
     if (!(o->tol > 0.0 && o->tol < 1.0))
         return PZ_ERROR(c, PZ_ERR_INPUT, "tol = %g: must be in (0, 1)",
                         o->tol);
+    if (!(o->lanczos_tol > 0.0 && o->lanczos_tol < 1.0))
+        return PZ_ERROR(c, PZ_ERR_INPUT, "lanczos_tol = %g: must be in (0, 1)",
+                        o->lanczos_tol);
     if (o->maxit < 1 || o->max_restarts < 0 || o->ncv < 0)
         return PZ_ERROR(c, PZ_ERR_INPUT, "maxit = %d, max_restarts = %d,"
                         " ncv = %d: out of range", o->maxit, o->max_restarts,
@@ -220,7 +227,7 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
 {
     int st = PZ_OK, n, want = 0, need, nf = 0, r = 0, restarts = 0;
     int warned = PZ_OK;
-    double t0 = rd_now(), t, rmin = HUGE_VAL, rmax = 0.0, sigma, lam_b = 0.0;
+    double t0 = rd_now(), t, rmax = 0.0, sigma, lam_b = 0.0;
     double count_shift = 0.0, knorm, mnorm;
     long nb = 0, cnt = 0;
     int64_t bad_col = -1;
@@ -259,7 +266,6 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
                           j + 1, kj);
             goto done;
         }
-        if (kj > 0.0 && kj / mj < rmin) rmin = kj / mj;
         if (kj / mj > rmax) rmax = kj / mj;
     }
     if (!(rmax > 0.0)) {
@@ -271,7 +277,9 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
     if (o->select == RD_SELECT_BAND) lam_b = pow(2.0 * M_PI * o->fmax_hz, 2.0);
     sigma = o->sigma;
     if (sigma == 0.0) {
-        sigma = -0.01 * (o->select == RD_SELECT_BAND ? lam_b : rmin);
+        sigma = -RD_SIGMA_AUTO;
+        if (o->select == RD_SELECT_BAND && 0.01 * lam_b < RD_SIGMA_AUTO)
+            sigma = -0.01 * lam_b;
         if (-sigma < RD_SIGMA_FLOOR * rmax) sigma = -RD_SIGMA_FLOOR * rmax;
     }
     R->sigma = sigma;
@@ -345,7 +353,7 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
                                                                 : nev + 20);
         if (in.ncv > n) in.ncv = n;
         if (in.ncv <= nev) in.ncv = nev + 1;
-        in.tol = 0.01 * o->tol;
+        in.tol = o->lanczos_tol;
         in.maxit = o->maxit;
         if (nf > 0) {
             in.defl = Phi;
@@ -412,6 +420,21 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         restarts++;
         need = (int)(cnt - below);
     }
+    /* One step of inverse iteration on every vector found, Phi <- (K -
+     * sigma M)^{-1} M Phi, then Rayleigh-Ritz again.  Spectra's test bounds
+     * the residual of the shift-inverted operator; in K phi - lambda M phi
+     * the vector's remaining components along high modes are amplified by
+     * up to omega_max^2 / omega^2.  One solve per vector damps them by
+     * (lambda - sigma) / (lambda_high - sigma). */
+    for (int j = 0; j < nf; j++) {
+        st = rd_factor_solve(F, &PZ_AT(MPhi, 0, j), &PZ_AT(Phi, 0, j), 1);
+        if (st != PZ_OK) goto done;
+    }
+    R->nops += nf;
+    rd_sparse_mm(K, Phi, KPhi);
+    rd_sparse_mm(M, Phi, MPhi);
+    st = rd_rayleigh_ritz(c, Phi, KPhi, MPhi, lam);
+    if (st != PZ_OK) goto done;
     R->nfound = nf;
     R->count_shift = count_shift;
     R->count_below = cnt;

@@ -20,6 +20,10 @@
  *      error ||K phi - lambda M phi|| / ((||K||_1 + |lambda| ||M||_1)
  *      ||phi||)), and M-orthonormality max |Phi' M Phi - I|; either beyond
  *      opts.tol is PZ_ERR_NUMERIC.
+ * Before the checks, one step of inverse iteration on every vector and a
+ * last Rayleigh-Ritz polish the vectors (Spectra's test bounds the residual
+ * of the shift-inverted operator, which the high modes' stiffness amplifies
+ * in K phi - lambda M phi).
  * Vectors are signed so that their largest-magnitude entry is positive
  * (deterministic artifacts).  Units: K in N/m (generalized), M in kg,
  * lambda = omega^2 in rad^2/s^2, frequencies in Hz.
@@ -49,8 +53,11 @@ typedef struct rd_modes_opts {
     int nlist;               /* LIST: entries in list                        */
     double sigma;            /* shift, rad^2/s^2, < 0; 0: automatic (below)  */
     double tol;              /* largest relative residual and M-orthonormality
-                                error accepted; Lanczos converges to tol/100.
-                                Default 1e-8                                 */
+                                error accepted; default 1e-6 (the residual's
+                                rounding floor grows with the conditioning:
+                                7.7e-8 measured on a 1e5-DOF shell panel)   */
+    double lanczos_tol;      /* Spectra's convergence tolerance on the Ritz
+                                values; default 1e-10                        */
     int ncv;                 /* Lanczos basis size; 0: max(2 nev + 1, nev + 20)
                                 capped at n                                  */
     int maxit;               /* Lanczos restarts per run; default 1000       */
@@ -61,12 +68,16 @@ typedef struct rd_modes_opts {
                                 is PZ_ERR_INPUT                              */
 } rd_modes_opts;
 
-/* Defaults: COUNT of 1, sigma automatic, tol 1e-8, maxit 1000,
+/* Defaults: COUNT of 1, sigma automatic, tol 1e-6, lanczos_tol 1e-10,
+ * maxit 1000,
  * max_restarts 3, not free.
- * Automatic sigma: -0.01 (2 pi fmax)^2 for a band; otherwise
- * -0.01 min_j K_jj / M_jj (the smallest diagonal Rayleigh quotient, an upper
- * bound of the lowest eigenvalue), and never closer to 0 than
- * -1e-10 max_j K_jj / M_jj (rounding of rigid-body modes). */
+ * Automatic sigma: -(2 pi 1 Hz)^2 = -39.48 rad^2/s^2 (structures in SI units
+ * have their modes of interest above 1 Hz; K - sigma M then stays well
+ * conditioned for free structures, whose rigid-body eigenvalues are
+ * rounding noise of order 1e-16 max K_jj/M_jj), or -0.01 (2 pi fmax)^2 for
+ * a band below 10 Hz, and never closer to 0 than -1e-10 max_j K_jj / M_jj.
+ * Set it (reduce.sigma) when the lowest modes are far above 1 Hz or in
+ * other units. */
 void rd_modes_opts_init(rd_modes_opts *o);
 
 typedef struct rd_modes {
