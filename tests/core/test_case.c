@@ -534,6 +534,73 @@ static void test_registry(void **state)
     pz_registry_free(c, &r);
 }
 
+/* Deterministic mutations of good.yaml: load + check either succeeds or
+ * fails with PZ_ERR_INPUT and a message naming the file; never a crash,
+ * a leak or another status.  Accepted cases answer every getter of the
+ * registry with PZ_OK or PZ_ERR_INPUT. */
+static void test_mutations(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    static const char alphabet[] = ":-[]{},#' \n01.eE*xR";
+    char text[4096], buf[4096], path[4200];
+    unsigned long seed = 777;
+    size_t n;
+    int iter, accepted = 0;
+    FILE *f = fopen(data("good.yaml"), "rb");
+    assert_non_null(f);
+    n = fread(text, 1, sizeof(text) - 1, f);
+    fclose(f);
+    text[n] = '\0';
+    snprintf(path, sizeof(path), "%s/m.yaml", pz_test_tmpdir("mutations"));
+    for (iter = 0; iter < 1500; iter++) {
+        pz_case *cs = NULL;
+        pz_registry *r = NULL;
+        int e, st, k;
+        memcpy(buf, text, n + 1);
+        for (e = 0; e < 3; e++) {
+            seed = seed * 6364136223846793005ul + 1442695040888963407ul;
+            buf[(seed >> 33) % n] =
+                alphabet[(seed >> 17) % (sizeof(alphabet) - 1)];
+        }
+        pz_test_write(path, buf);
+        st = load_check(c, path, NULL, 0, &cs, &r);
+        if (st == PZ_OK) {
+            const pz_keydef *d;
+            accepted++;
+            for (k = 0; (d = pz_registry_get(r, k, NULL)) != NULL; k++) {
+                char p[256];
+                double v, *x = NULL;
+                long l;
+                int b, nx;
+                const char *sv;
+                if (strchr(d->path, '*') || strstr(d->path, "[]")) continue;
+                snprintf(p, sizeof(p), "%s", d->path);
+                switch (d->type) {
+                case PZ_KEY_REAL: st = pz_case_real(c, cs, p, &v); break;
+                case PZ_KEY_INT: st = pz_case_int(c, cs, p, &l); break;
+                case PZ_KEY_BOOL: st = pz_case_bool(c, cs, p, &b); break;
+                case PZ_KEY_STRING: st = pz_case_string(c, cs, p, &sv); break;
+                case PZ_KEY_REALS:
+                    st = pz_case_reals(c, cs, p, &x, &nx);
+                    pz_free(c, x);
+                    break;
+                default: st = PZ_OK;
+                }
+                if (st != PZ_OK && st != PZ_ERR_INPUT)
+                    fail_msg("getter %s: %d %s", p, st, c->msg);
+                pz_ctx_clear(c);
+            }
+        } else {
+            if (st != PZ_ERR_INPUT || strstr(c->msg, "m.yaml") == NULL)
+                fail_msg("status %d: %s\n%s", st, c->msg, buf);
+        }
+        pz_ctx_clear(c);
+        pz_case_free(c, &cs);
+        pz_registry_free(c, &r);
+    }
+    assert_true(accepted > 50);
+}
+
 /* ---- allocation failure loop: load (with overrides) + check + getters */
 
 static int run_case(pz_ctx *c, void *data_)
@@ -628,6 +695,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_getter_errors, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_registry, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_mutations, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test(test_alloc_loop),
     };

@@ -52,6 +52,20 @@ static int tree_equal(const pz_ynode *a, const pz_ynode *b)
     return 1;
 }
 
+/* Trees equal in kinds, strings and order (quoted bits ignored). */
+static int tree_same_text(const pz_ynode *a, const pz_ynode *b)
+{
+    int k;
+    if (a->kind != b->kind || a->n != b->n) return 0;
+    if (a->kind == PZ_Y_SCALAR) return strcmp(a->str, b->str) == 0;
+    for (k = 0; k < a->n; k++) {
+        if (a->kind == PZ_Y_MAP && strcmp(a->keys[k]->str, b->keys[k]->str))
+            return 0;
+        if (!tree_same_text(a->vals[k], b->vals[k])) return 0;
+    }
+    return 1;
+}
+
 static void test_positions(void **state)
 {
     pz_ctx *c = (pz_ctx *)*state;
@@ -557,6 +571,81 @@ static void test_load_value(void **state)
     pz_ctx_clear(c);
 }
 
+/* Deterministic mutations of a sample: each input either parses -- and
+ * then emit -> parse -> emit is a fixed point with the same strings -- or
+ * is refused with PZ_ERR_INPUT and a "t.yaml:line:col: " message; never a
+ * crash, a leak (the fixture checks) or another status. */
+static void test_mutations(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    static const char sample[] =
+        "name: plate   # c\n"
+        "a: {b: [1, 'two', \"th\\tree\"], c: d}\n"
+        "e:\n"
+        "  - f: 1.5e3\n"
+        "    g: [x, y]\n"
+        "  - - h\n"
+        "    - \"i: j\"\n"
+        "k: |\n"
+        "  block\n"
+        "  text\n"
+        "l: >-\n"
+        "  folded\n"
+        "m: 'it''s'\n";
+    static const char alphabet[] = ":-[]{},#&*!|>'\"%@ \t\n?abc01.\\";
+    unsigned long seed = 12345;
+    char buf[sizeof(sample) + 8];
+    int iter, accepted = 0;
+    for (iter = 0; iter < 3000; iter++) {
+        size_t n = sizeof(sample) - 1, k;
+        int edits, e, st;
+        pz_ydoc *d = NULL;
+        memcpy(buf, sample, n + 1);
+        seed = seed * 6364136223846793005ul + 1442695040888963407ul;
+        edits = 1 + (int)((seed >> 33) % 3);
+        for (e = 0; e < edits; e++) {
+            seed = seed * 6364136223846793005ul + 1442695040888963407ul;
+            k = (size_t)((seed >> 33) % n);
+            buf[k] = alphabet[(seed >> 17) % (sizeof(alphabet) - 1)];
+        }
+        st = pz_yaml_load_string(c, "t.yaml", buf, n, &d);
+        if (st == PZ_OK) {
+            char *e1 = NULL, *e2 = NULL, *k1 = NULL, *k2 = NULL;
+            pz_ydoc *d2 = NULL;
+            accepted++;
+            assert_int_equal(pz_yaml_emit(c, d->root, &e1, NULL), PZ_OK);
+            st = pz_yaml_load_string(c, "e.yaml", e1, strlen(e1), &d2);
+            if (st != PZ_OK) fail_msg("%s\ninput:\n%s\nemitted:\n%s", c->msg,
+                                      buf, e1);
+            /* same texts in the same order, and the same meaning of the
+             * quotes (the canonical forms agree) */
+            if (!tree_same_text(d->root, d2->root))
+                fail_msg("input:\n%s\nemitted:\n%s", buf, e1);
+            assert_int_equal(pz_yaml_canonical(c, d->root, &k1, NULL), PZ_OK);
+            assert_int_equal(pz_yaml_canonical(c, d2->root, &k2, NULL), PZ_OK);
+            assert_string_equal(k1, k2);
+            pz_free(c, k1);
+            pz_free(c, k2);
+            assert_int_equal(pz_yaml_emit(c, d2->root, &e2, NULL), PZ_OK);
+            assert_string_equal(e1, e2);
+            pz_free(c, e1);
+            pz_free(c, e2);
+            pz_ydoc_free(c, &d);
+            pz_ydoc_free(c, &d2);
+        } else {
+            int line = 0, col = 0;
+            const char *m = strstr(c->msg, "t.yaml:");
+            assert_int_equal(st, PZ_ERR_INPUT);
+            assert_null(d);
+            if (m == NULL || sscanf(m, "t.yaml:%d:%d: ", &line, &col) != 2 ||
+                line < 1 || col < 1)
+                fail_msg("no position in: %s", c->msg);
+            pz_ctx_clear(c);
+        }
+    }
+    assert_true(accepted > 100);      /* the test exercises both sides */
+}
+
 /* ---- allocation failure loops ---------------------------------------- */
 
 static const char *alloc_text =
@@ -658,6 +747,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_builders, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_load_value, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_mutations, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test(test_alloc_loop),
         cmocka_unit_test(test_alloc_loop_build),
