@@ -3,7 +3,9 @@ add_library(pz_core
   src/dense.c
   src/mm.c
   src/yaml.c src/case.c
-  # core-stage: src/hash.c src/stage.c src/pipeline.c
+  src/hash.c
+  src/stage.c
+  src/pipeline.c
   )
 add_library(piezoshell::core ALIAS pz_core)
 target_include_directories(pz_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -12,4 +14,4 @@ target_link_libraries(pz_core
   PUBLIC LAPACKE::LAPACKE m
   PRIVATE pz_warnings PkgConfig::YAML PkgConfig::XXHASH SuiteSparse::CHOLMOD)
 # The command links the whole of core; set when every core source is listed.
-set(PZ_CORE_COMPLETE OFF PARENT_SCOPE)
+set(PZ_CORE_COMPLETE ON PARENT_SCOPE)

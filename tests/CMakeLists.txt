@@ -17,6 +17,7 @@ foreach(mod IN LISTS PZ_TEST_MODULES)
     add_executable(${exe} ${mod}/test_${unit}.c ${PZ_EXTRA_${mod}_${unit}})
     target_link_libraries(${exe} PRIVATE pz_test_support ${PZ_LIBS_${mod}}
                           cmocka::cmocka pz_warnings)
+    target_compile_definitions(${exe} PRIVATE _GNU_SOURCE)
     set_target_properties(${exe} PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                           ${CMAKE_BINARY_DIR}/tests)
     add_test(NAME ${mod}.${unit} COMMAND ${exe})
