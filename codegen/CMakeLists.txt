@@ -24,6 +24,7 @@ add_library(pz_codegen
   src/scale.c
   src/impl.c
   src/emit.c
+  src/load.c
   ${CG_TPL_C})
 add_library(piezoshell::codegen ALIAS pz_codegen)
 target_include_directories(pz_codegen

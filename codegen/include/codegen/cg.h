@@ -227,6 +227,29 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
             const cg_scale *s, const cg_plant *p, const cg_hw *hw,
             const cg_emit_info *info, const char *dir);
 
+/* ---- reading the upstream folders ----------------------------------- */
+
+/* Everything codegen reads from design/ and reduce/. */
+typedef struct cg_inputs {
+    pz_mat *Ac, *Bc, *Cc, *Dc, *Bcu;  /* design/ (.mtx)                     */
+    pz_mat *Phi, *Gamma, *Eps;        /* design/ (eq. 2.2)                  */
+    pz_mat *C;                        /* reduce/C.mtx, the design's sensors */
+    double *theta;                    /* ntones                             */
+    double *freq_hz;                  /* ntones                             */
+    char **ynames, **unames;          /* "S2L [V]"                          */
+    cg_design d;                      /* views of the above                 */
+    cg_plant p;
+} cg_inputs;
+
+/* Read design_dir (Ac Bc Cc Dc Bcu Phi Gamma Eps .mtx and manifest data:
+ * T, partition, tones, sensors, inputs, outputs) and reduce_dir (C.mtx,
+ * manifest data.outputs to find the sensor rows).  PZ_ERR_INPUT naming
+ * the file and item for anything missing or inconsistent.  Allocates *in
+ * (cg_inputs_free). */
+int cg_inputs_load(pz_ctx *c, const char *design_dir, const char *reduce_dir,
+                   cg_inputs **in);
+void cg_inputs_free(pz_ctx *c, cg_inputs **in);
+
 #ifdef __cplusplus
 }
 #endif

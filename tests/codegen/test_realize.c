@@ -1,0 +1,234 @@
+/* test_realize.c: the real block-diagonal realization (codegen/src/
+ * realize.c) -- equivalence with the design's (Ac, Bc, Cc, Dc, Bcu) on a
+ * frequency grid, block structure, exact internal model, refusals. */
+#include <math.h>
+
+#include "cg_test.h"
+#include "core/dense.h"
+
+/* Synthetic design (brief: THE CONTROLLER FORM) at 1 and 10 kHz: the
+ * realized transfer functions from [y, u_app - u] to u agree to 1e-10
+ * (FIXEDPOINT.md "Checks worth having"), the internal model is the last
+ * three blocks, resonators with e = 2 sin(theta/2), and G has zero
+ * internal-model rows. */
+static void check_synthetic(pz_ctx *c, int tenk)
+{
+    cg_inputs *in = cg_test_load(c, tenk);
+    cg_real *r = NULL;
+    double err = 1.0;
+    int k, i, nres = 0;
+    assert_int_equal(cg_realize(c, &in->d, &r), PZ_OK);
+    assert_int_equal(cg_real_check(c, &in->d, r, 400, &err), PZ_OK);
+    print_message("%s: equivalence error %.3g, off-block %.3g, cond(P) %.3g,"
+                  " %d blocks\n", tenk ? "10 kHz" : "1 kHz", err, r->offblock,
+                  r->cond_P, r->nblk);
+    assert_true(err < 1e-10);
+    for (k = 0; k < r->nblk; k++) {
+        if (r->bkind[k] != CG_BLK_RESONATOR)
+            continue;
+        assert_int_equal(r->bstart[k], in->d.n_est + 2 * nres);
+        assert_close(r->e[k], 2.0 * sin(0.5 * in->theta[nres]), 0, 0);
+        /* det of the magic circle is 1: 1 (1 - e^2) + e^2 */
+        assert_close(PZ_AT(r->A, r->bstart[k], r->bstart[k]) *
+                         PZ_AT(r->A, r->bstart[k] + 1, r->bstart[k] + 1)
+                     - PZ_AT(r->A, r->bstart[k], r->bstart[k] + 1) *
+                         PZ_AT(r->A, r->bstart[k] + 1, r->bstart[k]),
+                     1.0, 1e-15, 0);
+        nres++;
+    }
+    assert_int_equal(nres, 3);
+    for (i = in->d.n_est; i < r->nz; i++)
+        assert_true(PZ_AT(r->G, i, 0) == 0.0);
+    /* unstable compensator modes come first */
+    for (k = 1; k < r->nblk; k++)
+        assert_true(!(r->bunstable[k] && !r->bunstable[k - 1]));
+    cg_real_free(c, &r);
+    cg_inputs_free(c, &in);
+}
+
+static void test_synthetic_1k(void **state)
+{
+    check_synthetic((pz_ctx *)*state, 0);
+}
+
+static void test_synthetic_10k(void **state)
+{
+    check_synthetic((pz_ctx *)*state, 1);
+}
+
+/* A constructed controller: estimator block V diag(blocks) V^-1 with an
+ * unstable real pole 1.05, a stable real pole 0.5, a pair at radius 0.99
+ * and 0.3 rad; one tone at 0.2 rad; random coupling A12, B, C, G.  The
+ * realization must find the unstable pole first and agree to 1e-10. */
+static void test_constructed(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    pz_mat *Ac = NULL, *Bc = NULL, *Cc = NULL, *Dc = NULL, *Bcu = NULL;
+    pz_mat *V = NULL, *J = NULL, *VJ = NULL, *A11 = NULL;
+    cg_design d;
+    cg_real *r = NULL;
+    double th = 0.2, err = 1.0, Vi[16];
+    /* V and its inverse, both exact in binary: V = I + N, N nilpotent */
+    double Vx[16] = {1, 0, 0, 0, 0.5, 1, 0, 0, -0.25, 0.75, 1, 0,
+                     0.125, -0.5, 0.25, 1};
+    int i, j, k;
+    uint32_t seed = 12345u;
+    assert_int_equal(pz_mat_new(c, 8, 8, &Ac), PZ_OK);
+    assert_int_equal(pz_mat_new(c, 8, 1, &Bc), PZ_OK);
+    assert_int_equal(pz_mat_new(c, 1, 8, &Cc), PZ_OK);
+    assert_int_equal(pz_mat_new(c, 1, 1, &Dc), PZ_OK);
+    assert_int_equal(pz_mat_new(c, 8, 1, &Bcu), PZ_OK);
+    assert_int_equal(pz_mat_new(c, 4, 4, &V), PZ_OK);
+    assert_int_equal(pz_mat_new(c, 4, 4, &J), PZ_OK);
+    memcpy(V->x, Vx, sizeof Vx);
+    /* inverse of unit upper triangular V by back substitution */
+    for (j = 0; j < 4; j++)
+        for (i = 3; i >= 0; i--) {
+            double s = i == j ? 1.0 : 0.0;
+            for (k = i + 1; k < 4; k++)
+                s -= Vx[i + 4 * k] * Vi[k + 4 * j];
+            Vi[i + 4 * j] = s;
+        }
+    PZ_AT(J, 0, 0) = 0.5;
+    PZ_AT(J, 1, 1) = 0.99 * cos(0.3);
+    PZ_AT(J, 1, 2) = 0.99 * sin(0.3);
+    PZ_AT(J, 2, 1) = -0.99 * sin(0.3);
+    PZ_AT(J, 2, 2) = 0.99 * cos(0.3);
+    PZ_AT(J, 3, 3) = 1.05;
+    assert_int_equal(pz_mat_mul(c, 0, 0, V, J, &VJ), PZ_OK);
+    memcpy(V->x, Vi, sizeof Vi);
+    assert_int_equal(pz_mat_mul(c, 0, 0, VJ, V, &A11), PZ_OK);
+    for (j = 0; j < 4; j++)
+        for (i = 0; i < 4; i++)
+            PZ_AT(Ac, i, j) = PZ_AT(A11, i, j);
+    for (j = 0; j < 8; j++) {
+        for (i = 0; i < 4; i++) {
+            seed = seed * 1664525u + 1013904223u;
+            if (j >= 4)
+                PZ_AT(Ac, i, j) = ((double)(seed >> 8) / 16777216.0 - 0.5) * 0.1;
+        }
+    }
+    for (k = 0; k < 2; k++) {
+        double t = k == 0 ? th : 0.45;
+        int p = 4 + 2 * k;
+        PZ_AT(Ac, p, p) = cos(t);
+        PZ_AT(Ac, p, p + 1) = sin(t);
+        PZ_AT(Ac, p + 1, p) = -sin(t);
+        PZ_AT(Ac, p + 1, p + 1) = cos(t);
+        PZ_AT(Bc, p + 1, 0) = 1.0;
+    }
+    for (i = 0; i < 4; i++) {
+        PZ_AT(Bc, i, 0) = 0.3 * (i + 1);
+        PZ_AT(Bcu, i, 0) = 0.01 * (4 - i);
+    }
+    for (j = 0; j < 8; j++)
+        PZ_AT(Cc, 0, j) = 0.2 * (j % 3) - 0.15;
+    PZ_AT(Dc, 0, 0) = -0.7;
+    {
+        double thetas[2] = {th, 0.45};
+        d.Ac = Ac;
+        d.Bc = Bc;
+        d.Cc = Cc;
+        d.Dc = Dc;
+        d.Bcu = Bcu;
+        d.n_est = 4;
+        d.ntones = 2;
+        d.theta = thetas;
+        d.T = 1e-3;
+        assert_int_equal(cg_realize(c, &d, &r), PZ_OK);
+        assert_int_equal(cg_real_check(c, &d, r, 300, &err), PZ_OK);
+    }
+    print_message("constructed: equivalence error %.3g, blocks %d\n", err,
+                  r->nblk);
+    assert_true(err < 1e-10);
+    assert_int_equal(r->nblk, 5);
+    assert_int_equal(r->bkind[0], CG_BLK_REAL);
+    assert_true(r->bunstable[0]);
+    assert_close(PZ_AT(r->A, 0, 0), 1.05, 1e-12, 0);
+    for (k = 1; k < 3; k++)
+        assert_false(r->bunstable[k]);
+    assert_int_equal(r->bkind[3], CG_BLK_RESONATOR);
+    assert_int_equal(r->bkind[4], CG_BLK_RESONATOR);
+    /* the pair is normal: equal diagonal, opposite off-diagonals */
+    for (k = 0; k < r->nblk; k++)
+        if (r->bkind[k] == CG_BLK_PAIR) {
+            int q = r->bstart[k];
+            assert_true(PZ_AT(r->A, q, q) == PZ_AT(r->A, q + 1, q + 1));
+            assert_true(PZ_AT(r->A, q, q + 1) == -PZ_AT(r->A, q + 1, q));
+            assert_close(hypot(PZ_AT(r->A, q, q), PZ_AT(r->A, q, q + 1)), 0.99,
+                         1e-12, 0);
+        }
+    cg_real_free(c, &r);
+    pz_mat_free(c, &Ac);
+    pz_mat_free(c, &Bc);
+    pz_mat_free(c, &Cc);
+    pz_mat_free(c, &Dc);
+    pz_mat_free(c, &Bcu);
+    pz_mat_free(c, &V);
+    pz_mat_free(c, &J);
+    pz_mat_free(c, &VJ);
+    pz_mat_free(c, &A11);
+}
+
+/* Refusals: each structural fault of the design gives PZ_ERR_INPUT with a
+ * message naming the file and the entry. */
+static void test_refusals(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    cg_inputs *in = cg_test_load(c, 0);
+    cg_real *r = NULL;
+    double keep;
+    int st;
+    keep = PZ_AT(in->Ac, 7, 2);
+    PZ_AT(in->Ac, 7, 2) = 1e-3;
+    st = cg_realize(c, &in->d, &r);
+    assert_status_msg(c, st, PZ_ERR_INPUT, "Ac.mtx|(8,3)|internal-model rows");
+    PZ_AT(in->Ac, 7, 2) = keep;
+    pz_ctx_clear(c);
+    keep = PZ_AT(in->Ac, 8, 9);
+    PZ_AT(in->Ac, 8, 9) = keep * 1.001;
+    st = cg_realize(c, &in->d, &r);
+    assert_status_msg(c, st, PZ_ERR_INPUT, "Ac.mtx|rotation block of tone 2");
+    PZ_AT(in->Ac, 8, 9) = keep;
+    pz_ctx_clear(c);
+    PZ_AT(in->Bcu, 10, 0) = 0.5;
+    st = cg_realize(c, &in->d, &r);
+    assert_status_msg(c, st, PZ_ERR_INPUT, "Bcu.mtx|(11,1)");
+    PZ_AT(in->Bcu, 10, 0) = 0.0;
+    pz_ctx_clear(c);
+    in->d.n_est = 4;
+    st = cg_realize(c, &in->d, &r);
+    assert_status_msg(c, st, PZ_ERR_INPUT, "partition|nx_ctrl = 12");
+    assert_null(r);
+    cg_inputs_free(c, &in);
+}
+
+/* Every allocation failure is reported and leaks nothing. */
+static int realize_once(pz_ctx *c, void *data)
+{
+    cg_real *r = NULL;
+    int st = cg_realize(c, &((cg_inputs *)data)->d, &r);
+    cg_real_free(c, &r);
+    return st;
+}
+
+static void test_alloc_failures(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    cg_inputs *in = cg_test_load(c, 0);
+    long n = pz_test_alloc_loop(realize_once, in);
+    assert_true(n > 0);
+    cg_inputs_free(c, &in);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(test_synthetic_1k, pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_synthetic_10k, pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_constructed, pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_refusals, pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_alloc_failures, pz_test_ctx_setup, pz_test_ctx_teardown),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
