@@ -96,6 +96,43 @@ static void test_bad_case_named(void **state)
     assert_non_null(strstr(out, "design"));
 }
 
+/* docs/keys.md is generated from 'piezoshell keys' (scripts/gen-keys-doc.sh);
+ * the two must agree, so that the documentation stays true to the code. */
+static void test_keys_doc_current(void **state)
+{
+    static char out[1 << 20];
+    char *doc = NULL, *start, *end;
+    size_t len = 0;
+    pz_ctx c;
+    (void)state;
+    pz_ctx_init(&c);
+    assert_int_equal(run("keys", out, sizeof(out)), 0);
+    {
+        FILE *f = fopen(pz_test_src("docs/keys.md"), "rb");
+        long n;
+        assert_non_null(f);
+        fseek(f, 0, SEEK_END);
+        n = ftell(f);
+        fseek(f, 0, SEEK_SET);
+        doc = (char *)malloc((size_t)n + 1);
+        assert_non_null(doc);
+        len = fread(doc, 1, (size_t)n, f);
+        doc[len] = '\0';
+        fclose(f);
+    }
+    start = strstr(doc, "```\n");
+    assert_non_null(start);
+    start += 4;
+    end = strstr(start, "```");
+    assert_non_null(end);
+    *end = '\0';
+    if (strcmp(start, out) != 0) {
+        free(doc);
+        fail_msg("docs/keys.md is out of date: run scripts/gen-keys-doc.sh");
+    }
+    free(doc);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -103,6 +140,7 @@ int main(void)
         cmocka_unit_test(test_wrong_subcommand),
         cmocka_unit_test(test_missing_file),
         cmocka_unit_test(test_bad_case_named),
+        cmocka_unit_test(test_keys_doc_current),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
