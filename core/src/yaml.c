@@ -107,6 +107,12 @@ pz_ynode *pz_ynode_new_str(pz_ctx *c, const char *s)
     return ynode_scalar_n(c, s, strlen(s), 1);
 }
 
+pz_ynode *pz_ynode_new_plain(pz_ctx *c, const char *s)
+{
+    if (s == NULL) s = "";
+    return ynode_scalar_n(c, s, strlen(s), 0);
+}
+
 pz_ynode *pz_ynode_new_real(pz_ctx *c, double v)
 {
     char buf[40];

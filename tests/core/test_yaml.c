@@ -464,6 +464,24 @@ static void test_emit_layout(void **state)
     pz_ydoc_free(c, &d);
 }
 
+/* A plain .inf is written plain (a YAML float for other readers); the
+ * same text as a string is quoted. */
+static void test_plain_words(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    pz_ynode *m = pz_ynode_new_map(c);
+    char *e = NULL;
+    assert_int_equal(pz_ymap_set(c, m, "a", pz_ynode_new_plain(c, ".inf")),
+                     PZ_OK);
+    assert_int_equal(pz_ymap_set_str(c, m, "b", ".inf"), PZ_OK);
+    assert_int_equal(pz_ymap_set(c, m, "c", pz_ynode_new_plain(c, "x: y")),
+                     PZ_OK);
+    assert_int_equal(pz_yaml_emit(c, m, &e, NULL), PZ_OK);
+    assert_string_equal(e, "a: .inf\nb: \".inf\"\nc: \"x: y\"\n");
+    pz_free(c, e);
+    pz_ynode_free(c, m);
+}
+
 static void test_emit_refusals(void **state)
 {
     pz_ctx *c = (pz_ctx *)*state;
@@ -739,6 +757,8 @@ int main(void)
                                         pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_emit_layout, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_plain_words, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_emit_refusals, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),

@@ -123,6 +123,10 @@ pz_ynode *pz_ynode_new_str(pz_ctx *c, const char *s);
  * exactly.  NULL with PZ_ERR_NUMERIC recorded when v is not finite. */
 pz_ynode *pz_ynode_new_real(pz_ctx *c, double v);
 pz_ynode *pz_ynode_new_int(pz_ctx *c, long v);
+/* A plain (unquoted) scalar with the given text, for YAML words such as
+ * .inf, -.inf, null or true that other readers should see as such; written
+ * plain when plain style can carry the text (otherwise quoted). */
+pz_ynode *pz_ynode_new_plain(pz_ctx *c, const char *s);
 /* Deep copy. */
 pz_ynode *pz_ynode_dup(pz_ctx *c, const pz_ynode *n);
 void pz_ynode_free(pz_ctx *c, pz_ynode *n);
