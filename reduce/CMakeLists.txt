@@ -13,6 +13,7 @@ add_library(pz_reduce
   src/lanczos.cpp
   src/modes.c
   src/ss.c
+  src/participation.c
   )
 add_library(piezoshell::reduce ALIAS pz_reduce)
 target_include_directories(pz_reduce PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
