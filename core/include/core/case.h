@@ -131,7 +131,9 @@ void pz_case_free(pz_ctx *c, pz_case **cs);
  * A section whose owner stage is not registered is not walked: a warning
  * "section 'codegen' (line N) not checked: the codegen stage is not built"
  * goes to c->warnings (c->status becomes PZ_WARNING) and PZ_OK is
- * returned. */
+ * returned; likewise "... not checked: the sim stage declares no keys in
+ * it" when the owner is registered but no stage declares a key there.
+ * "name" and "description" (owner "") must be scalars unless declared. */
 int pz_case_check(pz_ctx *c, pz_case *cs, const pz_registry *reg);
 
 /* Typed getters at a full dotted path.  The definition supplies the
