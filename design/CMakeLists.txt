@@ -5,11 +5,11 @@ add_library(pz_design
   src/expm.c
   src/intmodel.c
   src/dare.c
-  #src/lqg.c
-  #src/controller.c
-  #src/analysis.c
+  src/lqg.c
+  src/controller.c
+  src/analysis.c
   src/linalg.c
-  #src/design.c
+  src/design.c
   #src/stage.c
   )
 add_library(piezoshell::design ALIAS pz_design)

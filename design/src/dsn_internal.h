@@ -52,4 +52,9 @@ int dsn_zsvd_minmax(pz_ctx *c, int m, int n, const double complex *Z,
 int dsn_tf_eval(pz_ctx *c, const pz_mat *A, const pz_mat *B, const pz_mat *C,
                 const pz_mat *D, double complex z, double complex *G);
 
+/* As dsn_tf_eval, but z on a pole returns PZ_ERR_NUMERIC unrecorded. */
+int dsn_tf_eval_quiet(pz_ctx *c, const pz_mat *A, const pz_mat *B,
+                      const pz_mat *C, const pz_mat *D, double complex z,
+                      double complex *G);
+
 #endif /* DSN_INTERNAL_H */

@@ -6,7 +6,8 @@
  * z^2 - 2 cos(theta) z + 1 (theta = 2 pi f T), m_i times each.  The
  * eigenvalue check matches every expected root e^{+-j theta_i} (with its
  * multiplicity) greedily to the nearest unmatched eigenvalue of one
- * output's Phi_a (dgeev); the replicas (2.5) are identical copies.
+ * output's Phi_a (dgeev), and compares the mean of each root's cluster
+ * (m_i eigenvalues) with the root; the replicas (2.5) are identical.
  * Failure modes: tones outside (0, Nyquist), repeated tones, eigenvalues of
  * the companion matrix that miss the tones (rounded delta coefficients at
  * high sampling rates, FIXEDPOINT.md): PZ_ERR_INPUT naming the tone and T.
@@ -51,25 +52,37 @@ static int check_eigs(pz_ctx *c, dsn_intmodel *im, double tol, int *worst,
     wi = wr + s;
     if ((st = pz_mat_sub(c, im->Phi_a, 0, 0, s, s, &P1)) != PZ_OK) goto done;
     if ((st = dsn_eigvals(c, P1, wr, wi)) != PZ_OK) goto done;
+    /* per tone and sign: the mean of the mult[i] nearest unmatched
+     * eigenvalues (a cluster of a repeated root is perturbed like
+     * eps^(1/m), its mean like eps) */
     for (i = 0; i < im->ntones; i++)
-        for (r = 0; r < 2 * im->mult[i]; r++) {
+        for (r = 0; r < 2; r++) {
             double th = 2.0 * M_PI * im->freq_hz[i] * im->T;
-            double er = cos(th), ei = (r % 2 == 0) ? sin(th) : -sin(th);
-            double best = HUGE_VAL, fe, re, rel;
-            int kb = -1;
-            for (k = 0; k < s; k++) {
-                double d;
-                if (used[k]) continue;
-                d = hypot(wr[k] - er, wi[k] - ei);
-                if (d < best) { best = d; kb = k; }
+            double er = cos(th), ei = (r == 0) ? sin(th) : -sin(th);
+            double mr = 0.0, mi = 0.0, best, fe, re, rel;
+            int q;
+            for (q = 0; q < im->mult[i]; q++) {
+                int kb = -1;
+                best = HUGE_VAL;
+                for (k = 0; k < s; k++) {
+                    double d;
+                    if (used[k]) continue;
+                    d = hypot(wr[k] - er, wi[k] - ei);
+                    if (d < best) { best = d; kb = k; }
+                }
+                if (kb < 0) {
+                    st = PZ_ERROR(c, PZ_ERR_INTERNAL, "eig match");
+                    goto done;
+                }
+                used[kb] = 1;
+                nexp++;
+                mr += wr[kb] / im->mult[i];
+                mi += wi[kb] / im->mult[i];
             }
-            if (kb < 0) { st = PZ_ERROR(c, PZ_ERR_INTERNAL, "eig match");
-                          goto done; }
-            used[kb] = 1;
-            nexp++;
-            fe = fabs(fabs(atan2(wi[kb], wr[kb])) / (2.0 * M_PI * im->T)
+            best = hypot(mr - er, mi - ei);
+            fe = fabs(fabs(atan2(mi, mr)) / (2.0 * M_PI * im->T)
                       - im->freq_hz[i]);
-            re = fabs(hypot(wr[kb], wi[kb]) - 1.0);
+            re = fabs(hypot(mr, mi) - 1.0);
             if (best > im->eig_err) im->eig_err = best;
             if (fe > im->freq_err_hz) im->freq_err_hz = fe;
             if (re > im->radius_err) im->radius_err = re;

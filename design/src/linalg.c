@@ -215,8 +215,9 @@ done:
     return st;
 }
 
-int dsn_tf_eval(pz_ctx *c, const pz_mat *A, const pz_mat *B, const pz_mat *C,
-                const pz_mat *D, double complex z, double complex *G)
+static int tf_eval(pz_ctx *c, const pz_mat *A, const pz_mat *B,
+                   const pz_mat *C, const pz_mat *D, double complex z,
+                   double complex *G, int quiet)
 {
     int n = A->n, m = B->n, p = C->m, i, j, k, st = PZ_OK;
     double complex *M = NULL, *X = NULL;
@@ -235,8 +236,9 @@ int dsn_tf_eval(pz_ctx *c, const pz_mat *A, const pz_mat *B, const pz_mat *C,
     if (n > 0 && m > 0) {
         info = LAPACKE_zgesv(LAPACK_COL_MAJOR, n, m, M, n, ipiv, X, n);
         if (info != 0) {
-            st = PZ_ERROR(c, PZ_ERR_NUMERIC, "zI - A is singular at z = "
-                          "%.17g%+.17gi", creal(z), cimag(z));
+            st = quiet ? PZ_ERR_NUMERIC
+                       : PZ_ERROR(c, PZ_ERR_NUMERIC, "zI - A is singular at "
+                                  "z = %.17g%+.17gi", creal(z), cimag(z));
             goto done;
         }
     }
@@ -251,4 +253,17 @@ done:
     pz_free(c, X);
     pz_free(c, ipiv);
     return st;
+}
+
+int dsn_tf_eval(pz_ctx *c, const pz_mat *A, const pz_mat *B, const pz_mat *C,
+                const pz_mat *D, double complex z, double complex *G)
+{
+    return tf_eval(c, A, B, C, D, z, G, 0);
+}
+
+int dsn_tf_eval_quiet(pz_ctx *c, const pz_mat *A, const pz_mat *B,
+                      const pz_mat *C, const pz_mat *D, double complex z,
+                      double complex *G)
+{
+    return tf_eval(c, A, B, C, D, z, G, 1);
 }

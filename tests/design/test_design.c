@@ -1,0 +1,497 @@
+/* test_design.c: the whole design (dsn_design_run) on the synthetic model
+ * of tests/data/synthetic (the funnel model does not exist yet; these
+ * tests run there and should be repeated on the funnel when it lands):
+ *  - the rotation-block design A2R/S2L, T = 1 ms, Q = I(12), R = 10 against
+ *    the independent scipy design in tests/data/synthetic/design/ (README
+ *    there: scipy solve_discrete_are, gains agree with SDA to 1.5e-9), to
+ *    1e-8 relative;
+ *  - the companion design (2.4) against oracle/companion by LQ cost;
+ *  - the internal model works: disturbance -> sensor at each tone below
+ *    1e-6 of the open loop, nominal and with the plant's frequencies off by
+ *    +-2 %; MIMO replication (2.5) and a repeated tone;
+ *  - bad inputs, each with its status and message words;
+ *  - sample rates 1 to 100 kHz.
+ */
+#include "pz_test.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "core/dense.h"
+#include "design/design.h"
+#include "design/expm.h"
+#include "design/lqg.h"
+#include "dsn_testutil.h"
+
+static const char *const in_names[6] = {"A1L", "A2L", "A3L",
+                                        "A1R", "A2R", "A3R"};
+static const char *const out_names[6] = {"S1L", "S2L", "S3L",
+                                         "S1R", "S2R", "S3R"};
+static const double tones3[3] = {9.573, 23.333, 31.439};
+
+typedef struct synth {
+    pz_mat *A, *B, *E, *C, *D, *F;
+    dsn_model m;
+} synth;
+
+static void synth_load(pz_ctx *c, synth *s)
+{
+    s->A = dt_load(c, "synthetic/reduce/A.mtx");
+    s->B = dt_load(c, "synthetic/reduce/B.mtx");
+    s->E = dt_load(c, "synthetic/reduce/E.mtx");
+    s->C = dt_load(c, "synthetic/reduce/C.mtx");
+    s->D = dt_load(c, "synthetic/reduce/D.mtx");
+    s->F = dt_load(c, "synthetic/reduce/F.mtx");
+    memset(&s->m, 0, sizeof(s->m));
+    s->m.A = s->A; s->m.B = s->B; s->m.E = s->E; s->m.C = s->C;
+    s->m.D = s->D; s->m.F = s->F;
+    s->m.nu = 6; s->m.ny = 6;
+    s->m.input_names = in_names;
+    s->m.output_names = out_names;
+    s->m.where = "tests/data/synthetic/reduce";
+}
+
+static void synth_free(pz_ctx *c, synth *s)
+{
+    pz_mat_free(c, &s->A); pz_mat_free(c, &s->B); pz_mat_free(c, &s->E);
+    pz_mat_free(c, &s->C); pz_mat_free(c, &s->D); pz_mat_free(c, &s->F);
+}
+
+static const char *const act_a2r[1] = {"A2R"};
+static const char *const sen_s2l[1] = {"S2L"};
+
+static void opts_paper(dsn_options *o)
+{
+    dsn_options_init(o);
+    o->actuators = act_a2r;
+    o->nact = 1;
+    o->sensors = sen_s2l;
+    o->nsens = 1;
+    o->freq_hz = tones3;
+    o->ntones = 3;
+}
+
+static void expect_close_mat(pz_ctx *c, const pz_mat *X, const char *rel,
+                             double tol)
+{
+    pz_mat *R = dt_load(c, rel);
+    double d = dt_reldiff(X, R);
+    if (!(d <= tol)) print_error("%s: relative difference %.3g > %.3g\n",
+                                 rel, d, tol);
+    assert_true(d <= tol);
+    pz_mat_free(c, &R);
+}
+
+static void test_rotation_vs_scipy(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    synth s;
+    dsn_options o;
+    dsn_design *d = NULL;
+    int st, i;
+    synth_load(c, &s);
+    opts_paper(&o);
+    st = dsn_design_run(c, &s.m, &o, &d);
+    if (st != PZ_OK) print_error("%d: %s\n%s\n", st, c->msg, c->warnings);
+    assert_int_equal(st, PZ_OK);
+    /* ZOH and internal model: essentially exact */
+    expect_close_mat(c, d->Phi, "synthetic/design/Phi.mtx", 1e-14);
+    expect_close_mat(c, d->Gamma, "synthetic/design/Gamma.mtx", 1e-13);
+    expect_close_mat(c, d->Eps, "synthetic/design/Eps.mtx", 1e-13);
+    expect_close_mat(c, d->im->Phi_a, "synthetic/design/Phi_a.mtx", 1e-15);
+    expect_close_mat(c, d->im->Gamma_a, "synthetic/design/Gamma_a.mtx", 0);
+    expect_close_mat(c, d->Phi_d, "synthetic/design/Phi_d.mtx", 1e-14);
+    expect_close_mat(c, d->Gamma_d, "synthetic/design/Gamma_d.mtx", 1e-13);
+    /* Riccati solutions and gains: 1e-8 relative (issue 5) */
+    expect_close_mat(c, d->P, "synthetic/design/P.mtx", 1e-8);
+    expect_close_mat(c, d->L, "synthetic/design/L.mtx", 1e-8);
+    expect_close_mat(c, d->M, "synthetic/design/M.mtx", 1e-8);
+    expect_close_mat(c, d->Lest, "synthetic/design/Lest.mtx", 1e-8);
+    expect_close_mat(c, d->ctrl->Ac, "synthetic/design/Ac.mtx", 1e-8);
+    expect_close_mat(c, d->ctrl->Bc, "synthetic/design/Bc.mtx", 1e-8);
+    expect_close_mat(c, d->ctrl->Cc, "synthetic/design/Cc.mtx", 1e-8);
+    expect_close_mat(c, d->ctrl->Dc, "synthetic/design/Dc.mtx", 1e-8);
+    expect_close_mat(c, d->ctrl->Bcu, "synthetic/design/Bcu.mtx", 1e-13);
+    /* checks of the solves (oracle analysis.yaml: residuals 3.7e-12 and
+     * 4.5e-12 for scipy; radius 0.998655787022525) */
+    print_message("LQ: residual %.3g (qz %.3g sda %.3g) cond %.3g cond(P) "
+                  "%.3g digits %.1f rho %.15g; KF residual %.3g rho_cl "
+                  "%.15g sep %.3g\n", d->lq.residual, d->lq.qz_residual,
+                  d->lq.sda_residual, d->lq.cond, d->lq.cond_P,
+                  d->lq.digits, d->lq.spectral_radius, d->kf.residual,
+                  d->an->rho_closed, d->an->separation_error);
+    assert_true(d->lq.residual <= 1e-11);
+    assert_true(d->kf.residual <= 1e-11);
+    assert_close(d->lq.spectral_radius, 0.9986557870225253, 1e-9, 0);
+    assert_close(d->an->rho_estimator, 0.9952034348832768, 1e-9, 0);
+    assert_true(d->an->rho_closed < 1.0);
+    assert_true(d->an->separation_error < 1e-9);
+    /* internal model exactly on the tones */
+    assert_true(d->im->radius_err < 1e-15);
+    assert_true(d->im->freq_err_hz < 1e-12);
+    /* tone rejection, nominal loop */
+    assert_int_equal(d->an->natt, 3);
+    for (i = 0; i < 3; i++) assert_true(d->an->att[i].ratio < 1e-6);
+    /* margins exist and are sane */
+    assert_true(d->an->margin[0].disk_alpha > 0.0
+                && d->an->margin[0].disk_alpha < 2.0);
+    dsn_design_free(c, &d);
+    synth_free(c, &s);
+}
+
+static void test_companion_vs_scipy(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    synth s;
+    dsn_options o;
+    dsn_design *d = NULL;
+    pz_mat *Lref = NULL;
+    double J, Jref;
+    int st;
+    synth_load(c, &s);
+    opts_paper(&o);
+    o.form = DSN_IM_COMPANION;
+    st = dsn_design_run(c, &s.m, &o, &d);
+    if (st < 0) print_error("%d: %s\n", st, c->msg);
+    /* ill-conditioned (cond(P) ~ 1e18): a result with a warning */
+    assert_int_equal(st, PZ_WARNING);
+    assert_non_null(strstr(c->warnings, "significant digits"));
+    expect_close_mat(c, d->im->Phi_a, "synthetic/oracle/companion/Phi_a.mtx",
+                     1e-14);
+    expect_close_mat(c, d->Phi_d, "synthetic/oracle/companion/Phi_d.mtx",
+                     1e-13);
+    assert_true(d->lq.spectral_radius < 1.0);
+    assert_true(d->an->rho_closed < 1.0);
+    /* cost of our gain on our design model vs scipy's gain on it */
+    Lref = dt_load(c, "synthetic/oracle/companion/L.mtx");
+    assert_int_equal(dsn_lq_cost(c, d->Phi_d, d->Gamma_d, d->Q, d->R, d->L,
+                                 &J), PZ_OK);
+    assert_int_equal(dsn_lq_cost(c, d->Phi_d, d->Gamma_d, d->Q, d->R, Lref,
+                                 &Jref), PZ_OK);
+    print_message("companion: cost %.12g vs scipy %.12g, digits %.1f, "
+                  "residual %.3g, max ratio %.3g\n", J, Jref, d->lq.digits,
+                  d->lq.residual, d->an->max_ratio);
+    assert_true(J <= Jref * (1.0 + 1e-6));
+    pz_mat_free(c, &Lref);
+    dsn_design_free(c, &d);
+    synth_free(c, &s);
+}
+
+/* plant with all modal frequencies scaled by s: A = [0 I; -s^2 W, -s D] */
+static void perturbed_A(pz_ctx *c, const pz_mat *A, double s, pz_mat **Ap)
+{
+    int r = A->n / 2, i, j;
+    assert_int_equal(pz_mat_dup(c, A, Ap), PZ_OK);
+    for (j = 0; j < r; j++)
+        for (i = 0; i < r; i++) {
+            PZ_AT(*Ap, r + i, j) *= s * s;
+            PZ_AT(*Ap, r + i, r + j) *= s;
+        }
+}
+
+static void check_rejection(pz_ctx *c, synth *sy, const dsn_design *d,
+                            double scale)
+{
+    pz_mat *Ap = NULL, *Bs = NULL, *Phi = NULL, *G = NULL, *Ep = NULL,
+           *Acl = NULL, *Bw = NULL, *Cw = NULL, *Dw = NULL;
+    double rho = 0.0, mo[8], mc[8];
+    int i, j, q;
+    perturbed_A(c, sy->A, scale, &Ap);
+    assert_int_equal(pz_mat_new(c, Ap->n, d->nu, &Bs), PZ_OK);
+    for (j = 0; j < d->nu; j++)
+        for (i = 0; i < Ap->n; i++) PZ_AT(Bs, i, j) = PZ_AT(sy->B, i, d->iu[j]);
+    assert_int_equal(dsn_zoh(c, Ap, Bs, sy->E, d->T, &Phi, &G, &Ep), PZ_OK);
+    assert_int_equal(dsn_closed_loop(c, Phi, G, Ep, d->Cy, d->Fy, d->ctrl,
+                                     &Acl, &Bw, &Cw, &Dw), PZ_OK);
+    {
+        double *w = (double *)test_malloc(2 * sizeof(double) * Acl->n);
+        double *wr = w, *wi = w + Acl->n;
+        pz_mat *W = NULL;
+        (void)W;
+        /* spectral radius via the analysis helper path: eigenvalues */
+        {
+            extern int dsn_eigvals(pz_ctx *, const pz_mat *, double *,
+                                   double *);
+            assert_int_equal(dsn_eigvals(c, Acl, wr, wi), PZ_OK);
+        }
+        for (i = 0; i < Acl->n; i++)
+            if (hypot(wr[i], wi[i]) > rho) rho = hypot(wr[i], wi[i]);
+        test_free(w);
+    }
+    assert_true(rho < 1.0);
+    for (q = 0; q < d->im->ntones; q++) {
+        double f = d->im->freq_hz[q];
+        assert_int_equal(dsn_freq_mag(c, Phi, Ep, d->Cy, d->Fy, d->T, f, mo),
+                         PZ_OK);
+        assert_int_equal(dsn_freq_mag(c, Acl, Bw, Cw, Dw, d->T, f, mc),
+                         PZ_OK);
+        for (i = 0; i < d->ny * d->nw; i++) {
+            if (!(mc[i] < 1e-6 * mo[i]))
+                print_error("scale %g, tone %g Hz, output %d: closed %.3g "
+                            "open %.3g\n", scale, f, i, mc[i], mo[i]);
+            assert_true(mc[i] < 1e-6 * mo[i]);
+        }
+    }
+    pz_mat_free(c, &Ap); pz_mat_free(c, &Bs); pz_mat_free(c, &Phi);
+    pz_mat_free(c, &G); pz_mat_free(c, &Ep); pz_mat_free(c, &Acl);
+    pz_mat_free(c, &Bw); pz_mat_free(c, &Cw); pz_mat_free(c, &Dw);
+}
+
+static void test_rejection_robust(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    synth s;
+    dsn_options o;
+    dsn_design *d = NULL;
+    synth_load(c, &s);
+    opts_paper(&o);
+    assert_int_equal(dsn_design_run(c, &s.m, &o, &d), PZ_OK);
+    check_rejection(c, &s, d, 1.0);
+    check_rejection(c, &s, d, 1.02);
+    check_rejection(c, &s, d, 0.98);
+    dsn_design_free(c, &d);
+    synth_free(c, &s);
+}
+
+static void test_mimo_and_multiplicity(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    static const char *const acts[2] = {"A2R", "A1L"};
+    static const char *const sens[2] = {"S2L", "S3L"};
+    static const double f1[1] = {9.573};
+    static const int m2[1] = {2};
+    synth s;
+    dsn_options o;
+    dsn_design *d = NULL;
+    int st;
+    synth_load(c, &s);
+    /* MIMO: two actuators, two sensors, the internal model replicated per
+     * output (2.5): 2 x 6 states */
+    opts_paper(&o);
+    o.actuators = acts; o.nact = 2;
+    o.sensors = sens; o.nsens = 2;
+    st = dsn_design_run(c, &s.m, &o, &d);
+    if (st < 0) print_error("%s\n", c->msg);
+    assert_true(st >= 0);
+    assert_int_equal(d->im->Phi_a->n, 12);
+    assert_int_equal(d->ctrl->Ac->n, 18);
+    assert_int_equal(d->im->blocks[3].output, 1);
+    assert_int_equal(d->im->blocks[3].state0, 6);
+    check_rejection(c, &s, d, 1.0);
+    check_rejection(c, &s, d, 1.02);
+    dsn_design_free(c, &d);
+    pz_ctx_clear(c);
+    /* a tone of multiplicity 2 (rotation cascade, (z^2 - 2cz + 1)^2) */
+    opts_paper(&o);
+    o.freq_hz = f1; o.ntones = 1; o.mult = m2;
+    st = dsn_design_run(c, &s.m, &o, &d);
+    if (st < 0) print_error("%s\n", c->msg);
+    assert_true(st >= 0);
+    assert_int_equal(d->im->s, 4);
+    check_rejection(c, &s, d, 1.0);
+    dsn_design_free(c, &d);
+    pz_ctx_clear(c);
+    /* the same in the companion form */
+    o.form = DSN_IM_COMPANION;
+    st = dsn_design_run(c, &s.m, &o, &d);
+    if (st < 0) print_error("%s\n", c->msg);
+    assert_true(st >= 0);
+    check_rejection(c, &s, d, 1.0);
+    dsn_design_free(c, &d);
+    synth_free(c, &s);
+}
+
+static void test_kalman_forms(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    synth s;
+    dsn_options o;
+    dsn_design *d = NULL;
+    pz_mat *K = NULL, *M = NULL, *P = NULL, *Lp = NULL, *PL = NULL;
+    synth_load(c, &s);
+    opts_paper(&o);
+    o.analysis = 0;
+    assert_int_equal(dsn_design_run(c, &s.m, &o, &d), PZ_OK);
+    /* the steady a-priori covariance is a fixed point of the Joseph-form
+     * recursion (2.11)-(2.12) */
+    assert_int_equal(dsn_kalman_recursion(c, d->Phi, d->Cy, d->Eps, d->Qw,
+                                          d->Rv, d->M, 50, &K, &M, &P),
+                     PZ_OK);
+    assert_true(dt_reldiff(M, d->M) < 1e-9);
+    assert_true(dt_reldiff(K, d->Lest) < 1e-9);
+    assert_true(dt_reldiff(P, d->Pk) < 1e-9);
+    /* predictor gain = Phi Lest, not Lest */
+    assert_int_equal(dsn_kalman_predictor_gain(c, d->Phi, d->Lest, &Lp),
+                     PZ_OK);
+    assert_int_equal(pz_mat_mul(c, 0, 0, d->Phi, d->Lest, &PL), PZ_OK);
+    assert_true(dt_reldiff(Lp, PL) == 0.0);
+    assert_true(dt_reldiff(Lp, d->Lest) > 1e-3);
+    pz_mat_free(c, &K); pz_mat_free(c, &M); pz_mat_free(c, &P);
+    pz_mat_free(c, &Lp); pz_mat_free(c, &PL);
+    dsn_design_free(c, &d);
+    synth_free(c, &s);
+}
+
+static void test_bad_inputs(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    static const char *const bad_act[1] = {"A9X"};
+    static const char *const bad_sen[1] = {"S7Q"};
+    static const double nyq[2] = {9.573, 500.0};
+    static const double dup[2] = {9.573, 9.573};
+    static const double negq[12] = {1, 1, 1, 1, 1, 1, -1, 1, 1, 1, 1, 1};
+    synth s;
+    dsn_options o;
+    dsn_design *d = NULL;
+    synth_load(c, &s);
+    /* T <= 0 */
+    opts_paper(&o);
+    o.T = 0.0;
+    assert_status_msg(c, dsn_design_run(c, &s.m, &o, &d), PZ_ERR_INPUT,
+                      "design.T|> 0");
+    pz_ctx_clear(c);
+    o.T = -1e-3;
+    assert_status_msg(c, dsn_design_run(c, &s.m, &o, &d), PZ_ERR_INPUT,
+                      "design.T");
+    pz_ctx_clear(c);
+    /* unknown channels */
+    opts_paper(&o);
+    o.actuators = bad_act;
+    assert_status_msg(c, dsn_design_run(c, &s.m, &o, &d), PZ_ERR_INPUT,
+                      "design.actuators|A9X|A2R");
+    pz_ctx_clear(c);
+    opts_paper(&o);
+    o.sensors = bad_sen;
+    assert_status_msg(c, dsn_design_run(c, &s.m, &o, &d), PZ_ERR_INPUT,
+                      "design.sensors|S7Q|S2L");
+    pz_ctx_clear(c);
+    /* a tone at Nyquist */
+    opts_paper(&o);
+    o.freq_hz = nyq;
+    o.ntones = 2;
+    assert_status_msg(c, dsn_design_run(c, &s.m, &o, &d), PZ_ERR_INPUT,
+                      "design.frequencies[1]|500|Nyquist");
+    pz_ctx_clear(c);
+    /* a repeated tone: the design model would be uncontrollable */
+    o.freq_hz = dup;
+    assert_status_msg(c, dsn_design_run(c, &s.m, &o, &d), PZ_ERR_INPUT,
+                      "design.frequencies[1]|uncontrollable|multiplicity");
+    pz_ctx_clear(c);
+    /* R not positive definite */
+    opts_paper(&o);
+    o.R.s = -10.0;
+    assert_status_msg(c, dsn_design_run(c, &s.m, &o, &d), PZ_ERR_INPUT,
+                      "design.R|not positive definite");
+    pz_ctx_clear(c);
+    o.R.s = 0.0;
+    assert_status_msg(c, dsn_design_run(c, &s.m, &o, &d), PZ_ERR_INPUT,
+                      "design.R|not positive definite");
+    pz_ctx_clear(c);
+    /* Q not positive semi-definite; Q of the wrong size */
+    opts_paper(&o);
+    o.Q.kind = DSN_W_DIAG;
+    o.Q.v = negq;
+    o.Q.nv = 12;
+    assert_status_msg(c, dsn_design_run(c, &s.m, &o, &d), PZ_ERR_INPUT,
+                      "design.Q|not positive semi-definite");
+    pz_ctx_clear(c);
+    o.Q.nv = 8;
+    assert_status_msg(c, dsn_design_run(c, &s.m, &o, &d), PZ_ERR_INPUT,
+                      "design.Q|8|12x12");
+    pz_ctx_clear(c);
+    /* Rv not positive definite */
+    opts_paper(&o);
+    o.Rv.s = -1.0;
+    assert_status_msg(c, dsn_design_run(c, &s.m, &o, &d), PZ_ERR_INPUT,
+                      "design.Rv|not positive definite");
+    pz_ctx_clear(c);
+    /* an unstabilizable choice: a sensor that sees no mode */
+    {
+        int j;
+        for (j = 0; j < s.C->n; j++) PZ_AT(s.C, 1, j) = 0.0;
+        opts_paper(&o);
+        assert_status_msg(c, dsn_design_run(c, &s.m, &o, &d), PZ_ERR_INPUT,
+                          "not stabilizable|A2R|S2L|PBH");
+        pz_ctx_clear(c);
+        synth_free(c, &s);
+        synth_load(c, &s);
+    }
+    /* feedthrough D between the chosen channels */
+    PZ_AT(s.D, 1, 4) = 1e-6;
+    opts_paper(&o);
+    assert_status_msg(c, dsn_design_run(c, &s.m, &o, &d), PZ_ERR_INPUT,
+                      "D.mtx|A2R|S2L|D = 0");
+    pz_ctx_clear(c);
+    assert_null(d);
+    synth_free(c, &s);
+}
+
+static void test_sample_rates(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    static const double fs[] = {1e3, 2e3, 5e3, 1e4, 2e4, 5e4, 1e5};
+    synth s;
+    int k;
+    synth_load(c, &s);
+    for (k = 0; k < 7; k++) {
+        dsn_options o;
+        dsn_design *d = NULL;
+        int st;
+        opts_paper(&o);
+        o.T = 1.0 / fs[k];
+        pz_ctx_clear(c);
+        st = dsn_design_run(c, &s.m, &o, &d);
+        if (st >= 0) {
+            print_message("fs %6.0f Hz: LQ residual %.3g (qz %.3g sda %.3g, "
+                          "%s), digits %.1f, rho %.12f; KF residual %.3g; "
+                          "closed loop rho %.12f, worst tone ratio %.3g%s\n",
+                          fs[k], d->lq.residual, d->lq.qz_residual,
+                          d->lq.sda_residual,
+                          d->lq.method == DSN_DARE_QZ ? "qz" : "sda",
+                          d->lq.digits, d->lq.spectral_radius,
+                          d->kf.residual, d->an->rho_closed,
+                          d->an->max_ratio, st == PZ_WARNING ? " (warning)"
+                                                             : "");
+            assert_true(d->lq.spectral_radius < 1.0);
+            assert_true(d->an->rho_closed < 1.0);
+            assert_true(d->an->max_ratio < 1e-6);
+            if (fs[k] <= 1e4) {
+                assert_true(d->lq.residual <= 1e-10);
+                assert_true(d->kf.residual <= 1e-10);
+            }
+            dsn_design_free(c, &d);
+        } else {
+            print_message("fs %6.0f Hz: refused: %s\n", fs[k], c->msg);
+            assert_true(fs[k] > 1e4);
+            assert_status_msg(c, st, PZ_ERR_INPUT, "design.T");
+        }
+    }
+    pz_ctx_clear(c);
+    synth_free(c, &s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(test_rotation_vs_scipy,
+                                        pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_companion_vs_scipy,
+                                        pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_rejection_robust,
+                                        pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_mimo_and_multiplicity,
+                                        pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_kalman_forms, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_bad_inputs, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_sample_rates, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
