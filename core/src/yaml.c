@@ -236,6 +236,8 @@ int pz_ymap_set(pz_ctx *c, pz_ynode *map, const char *key, pz_ynode *val)
 {
     int k, st;
     pz_ynode *kn;
+    if (val == NULL && c != NULL && c->status == PZ_ERR_NOMEM)
+        return PZ_ERR_NOMEM;   /* the builder of val ran out of memory */
     if (map == NULL || map->kind != PZ_Y_MAP || key == NULL || val == NULL) {
         pz_ynode_free(c, val);
         return PZ_ERROR(c, PZ_ERR_INTERNAL, "not a mapping, or no key/value");
@@ -354,6 +356,8 @@ int pz_ymap_set_reals(pz_ctx *c, pz_ynode *map, const char *dotted,
 int pz_yseq_push(pz_ctx *c, pz_ynode *seq, pz_ynode *val)
 {
     int st;
+    if (val == NULL && c != NULL && c->status == PZ_ERR_NOMEM)
+        return PZ_ERR_NOMEM;   /* the builder of val ran out of memory */
     if (seq == NULL || seq->kind != PZ_Y_SEQ || val == NULL) {
         pz_ynode_free(c, val);
         return PZ_ERROR(c, PZ_ERR_INTERNAL, "not a sequence, or no value");
