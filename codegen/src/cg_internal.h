@@ -23,6 +23,12 @@ int cg_gramian(pz_ctx *c, const pz_mat *A, const pz_mat *Q, pz_mat **P);
 
 
 
+/* L1 += sum_k |Co Acl^k X0| entrywise (no x ni, column-major), summed
+ * until |Acl^k X0| has decayed to 1e-10 of |X0|; *steps the number of
+ * terms.  PZ_ERR_NUMERIC when it does not decay in 5e7 steps. */
+int cg_l1_gain(pz_ctx *c, const pz_mat *Acl, const pz_mat *X0,
+               const pz_mat *Co, double *L1, long *steps);
+
 /* Templates embedded at build time (embed.cmake), NULL-terminated. */
 typedef struct cg_template {
     const char *name;       /* file name in codegen/templates/            */

@@ -54,6 +54,7 @@ void cg_impl_free(pz_ctx *c, cg_impl **pim)
     pz_free(c, im->fd);
     pz_free(c, im->Fu);
     pz_free(c, im->ynoise);
+    pz_free(c, im->yround);
     pz_free(c, im->theta_q);
     PZ_FREE(c, pim);
 }
@@ -179,6 +180,15 @@ int cg_impl_build(pz_ctx *c, const cg_real *r, const cg_scale *s,
                   const cg_plant *p, const cg_hw *hw, int numeric,
                   int coef_bits, int state_bits, cg_impl **out)
 {
+    return cg_impl_build_ex(c, r, s, p, hw, numeric, coef_bits, state_bits,
+                            0, out);
+}
+
+int cg_impl_build_ex(pz_ctx *c, const cg_real *r, const cg_scale *s,
+                     const cg_plant *p, const cg_hw *hw, int numeric,
+                     int coef_bits, int state_bits, int force,
+                     cg_impl **out)
+{
     cg_impl *im = NULL;
     pz_mat *Ae = NULL, *Be = NULL, *Ce = NULL, *De = NULL, *Acl = NULL;
     pz_mat *Q = NULL, *P = NULL;
@@ -237,6 +247,7 @@ int cg_impl_build(pz_ctx *c, const cg_real *r, const cg_scale *s,
     ALLOC(fd, nu, int);
     ALLOC(Fu, nu, int);
     ALLOC(ynoise, ny, double);
+    ALLOC(yround, ny, double);
     ALLOC(theta_q, r->nblk, double);
 #undef ALLOC
     memcpy(im->bstart, r->bstart, (size_t)(r->nblk + 1) * sizeof(int));
@@ -377,7 +388,7 @@ int cg_impl_build(pz_ctx *c, const cg_real *r, const cg_scale *s,
             || (st = cg_cl_build(c, p, Ku, hw->y_fs, Ae, Be, Ce, De, &Acl))
             || (st = cg_spectral_radius(c, Acl, &im->rho_q)))
             goto done;
-        if (!(1.0 - im->rho_q >= 0.5 * (1.0 - im->rho_d))) {
+        if (!force && !(1.0 - im->rho_q >= 0.5 * (1.0 - im->rho_d))) {
             st = PZ_ERROR(c, PZ_ERR_INPUT, "codegen.coef_bits = %d is too "
                           "short: the quantized closed loop has "
                           "spectral radius %.9f against %.9f exact (less than"
@@ -408,25 +419,57 @@ int cg_impl_build(pz_ctx *c, const cg_real *r, const cg_scale *s,
                 for (i = 0; i < np; i++)
                     PZ_AT(Bn, i, nz + m) = Ku * PZ_AT(p->Gamma, i, m);
             pz_mat_gemm(c, 0, 1, var, Bn, Bn, 0.0, Q);
-            pz_mat_free(c, &Bn);
-            if ((st = cg_gramian(c, Acl, Q, &P)))
+            if ((st = cg_gramian(c, Acl, Q, &P))) {
+                pz_mat_free(c, &Bn);
                 goto done;
+            }
             floor_v = hw->noise_rms;
             if (hw->adc_bits > 0 && floor_v < hw->y_fs / ldexp(1.0, hw->adc_bits - 1)
                                                   / sqrt(12.0))
                 floor_v = hw->y_fs / ldexp(1.0, hw->adc_bits - 1) / sqrt(12.0);
+            im->noise_floor = floor_v;
+            {
+                /* worst case: half an LSB per injection, L1 to y */
+                pz_mat *Co = NULL;
+                double *L1 = pz_calloc(c, (size_t)ny * (nz + nu) + 1, sizeof(double));
+                long steps = 0;
+                if (!L1 || (st = pz_mat_new(c, ny, ncl, &Co))) {
+                    pz_free(c, L1);
+                    pz_mat_free(c, &Bn);
+                    if (!st)
+                        st = PZ_ERR_NOMEM;
+                    goto done;
+                }
+                for (l = 0; l < ny; l++)
+                    for (i = 0; i < np; i++)
+                        PZ_AT(Co, l, i) = PZ_AT(p->C, l, i);
+                pz_mat_scale(Bn, 0.5 * ldexp(1.0, -(state_bits - 1)));
+                st = cg_l1_gain(c, Acl, Bn, Co, L1, &steps);
+                for (l = 0; !st && l < ny; l++) {
+                    im->yround[l] = 0.0;
+                    for (j = 0; j < nz + nu; j++)
+                        im->yround[l] += L1[l + (size_t)j * ny];
+                }
+                pz_free(c, L1);
+                pz_mat_free(c, &Co);
+                pz_mat_free(c, &Bn);
+                if (st)
+                    goto done;
+            }
             for (l = 0; l < ny; l++) {
                 double v = 0.0;
                 for (i = 0; i < np; i++)
                     for (j = 0; j < np; j++)
                         v += PZ_AT(p->C, l, i) * PZ_AT(P, i, j) * PZ_AT(p->C, l, j);
                 im->ynoise[l] = sqrt(v > 0.0 ? v : 0.0);
-                if (im->ynoise[l] > floor_v) {
+                if (!force && im->yround[l] > floor_v) {
                     st = PZ_ERROR(c, PZ_ERR_INPUT, "codegen.state_bits = %d "
-                                  "is too short: fixed-point rounding adds "
-                                  "%.3g V RMS at sensor %d, more than the ADC"
-                                  " noise %.3g V RMS (hardware.adc.noise_rms)",
-                                  state_bits, im->ynoise[l], l + 1, floor_v);
+                                  "is too short: the fixed-point rounding can"
+                                  " move sensor %d by up to %.3g V (worst "
+                                  "case; %.3g V RMS), more than the ADC noise"
+                                  " %.3g V RMS (hardware.adc.noise_rms)",
+                                  state_bits, l + 1, im->yround[l],
+                                  im->ynoise[l], floor_v);
                     goto done;
                 }
             }

@@ -130,6 +130,46 @@ done:
     return st;
 }
 
+int cg_l1_gain(pz_ctx *c, const pz_mat *Acl, const pz_mat *X0,
+               const pz_mat *Co, double *L1, long *steps)
+{
+    pz_mat *X = NULL, *Xn = NULL, *Y = NULL;
+    int ncl = Acl->m, ni = X0->n, no = Co->m, i, st;
+    long step;
+    double x0, xk;
+    if ((st = pz_mat_dup(c, X0, &X)) || (st = pz_mat_new(c, ncl, ni, &Xn))
+        || (st = pz_mat_new(c, no, ni, &Y)))
+        goto done;
+    x0 = pz_mat_norm_max(X);
+    for (step = 0;; step++) {
+        cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, no, ni, ncl,
+                    1.0, Co->x, no, X->x, ncl, 0.0, Y->x, no);
+        for (i = 0; i < no * ni; i++)
+            L1[i] += fabs(Y->x[i]);
+        cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, ncl, ni, ncl,
+                    1.0, Acl->x, ncl, X->x, ncl, 0.0, Xn->x, ncl);
+        memcpy(X->x, Xn->x, (size_t)ncl * ni * sizeof(double));
+        if ((step & 255) == 255) {
+            xk = pz_mat_norm_max(X);
+            if (xk <= 1e-10 * x0)
+                break;
+            if (step > 50000000L || !(xk < HUGE_VAL)) {
+                st = PZ_ERROR(c, PZ_ERR_NUMERIC, "worst-case bounds did not "
+                              "converge in %ld steps (closed loop not stable "
+                              "enough)", step);
+                goto done;
+            }
+        }
+    }
+    *steps = step + 1;
+    st = PZ_OK;
+done:
+    pz_mat_free(c, &X);
+    pz_mat_free(c, &Xn);
+    pz_mat_free(c, &Y);
+    return st;
+}
+
 void cg_scale_free(pz_ctx *c, cg_scale **s)
 {
     if (!s || !*s)
@@ -145,11 +185,10 @@ int cg_scale_compute(pz_ctx *c, const cg_real *r, const cg_plant *p,
                      const cg_hw *hw, cg_scale **out)
 {
     cg_scale *s = NULL;
-    pz_mat *Acl = NULL, *X = NULL, *Xn = NULL, *Co = NULL, *Y = NULL;
-    double *L1 = NULL, *amp = NULL, x0, xk;
+    pz_mat *Acl = NULL, *X = NULL, *Co = NULL;
+    double *L1 = NULL, *amp = NULL;
     int st, np, nz = r->nz, ny = r->ny, nu = r->nu, nw, ncl, ni, no, i, j,
         k, l;
-    long step;
 
     *out = NULL;
     if (!p || !p->Phi || !p->Gamma || !p->Eps || !p->C || !hw)
@@ -198,8 +237,7 @@ int cg_scale_compute(pz_ctx *c, const cg_real *r, const cg_plant *p,
     for (j = 0; j < ny; j++)
         amp[nw + j] = s->v_peak;
     /* X0 = [Eps 0; 0 ...] columns: w inputs, then v inputs */
-    if ((st = pz_mat_new(c, ncl, ni, &X)) || (st = pz_mat_new(c, ncl, ni, &Xn))
-        || (st = pz_mat_new(c, no, ncl, &Co)) || (st = pz_mat_new(c, no, ni, &Y)))
+    if ((st = pz_mat_new(c, ncl, ni, &X)) || (st = pz_mat_new(c, no, ncl, &Co)))
         goto done;
     for (j = 0; j < nw; j++)
         for (i = 0; i < np; i++)
@@ -236,28 +274,8 @@ int cg_scale_compute(pz_ctx *c, const cg_real *r, const cg_plant *p,
         for (i = 0; i < nu; i++)
             L1[(nz + ny + i) + (size_t)(nw + l) * no] += fabs(PZ_AT(r->D, i, l));
     }
-    x0 = pz_mat_norm_max(X);
-    for (step = 0;; step++) {
-        cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, no, ni, ncl,
-                    1.0, Co->x, no, X->x, ncl, 0.0, Y->x, no);
-        for (i = 0; i < no * ni; i++)
-            L1[i] += fabs(Y->x[i]);
-        cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, ncl, ni, ncl,
-                    1.0, Acl->x, ncl, X->x, ncl, 0.0, Xn->x, ncl);
-        memcpy(X->x, Xn->x, (size_t)ncl * ni * sizeof(double));
-        if ((step & 255) == 255) {
-            xk = pz_mat_norm_max(X);
-            if (xk <= 1e-10 * x0)
-                break;
-            if (step > 50000000L) {
-                st = PZ_ERROR(c, PZ_ERR_NUMERIC, "worst-case bounds did not "
-                              "converge in %ld steps (closed-loop spectral "
-                              "radius %.9f)", step, s->rho);
-                goto done;
-            }
-        }
-    }
-    s->steps = step + 1;
+    if ((st = cg_l1_gain(c, Acl, X, Co, L1, &s->steps)))
+        goto done;
     for (i = 0; i < no; i++) {
         double b = 0.0;
         for (j = 0; j < ni; j++)
@@ -282,9 +300,7 @@ int cg_scale_compute(pz_ctx *c, const cg_real *r, const cg_plant *p,
 done:
     pz_mat_free(c, &Acl);
     pz_mat_free(c, &X);
-    pz_mat_free(c, &Xn);
     pz_mat_free(c, &Co);
-    pz_mat_free(c, &Y);
     pz_free(c, L1);
     pz_free(c, amp);
     if (st)

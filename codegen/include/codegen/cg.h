@@ -160,6 +160,9 @@ typedef struct cg_impl {
     double rho_q;         /* closed-loop spectral radius, quantized        */
     double rho_d;         /* closed-loop spectral radius, exact tables     */
     double *ynoise;       /* ny RMS at y (V) from the fixed-point rounding */
+    double *yround;       /* ny worst case (L1) at y (V) of the rounding:
+                             sum_i (LSB_i / 2) sum_k |y response|        */
+    double noise_floor;   /* the threshold: max(noise_rms, ADC LSB/sqrt 12) */
     double *theta_q;      /* nblk resonator angle after quantization       */
 } cg_impl;
 
@@ -167,10 +170,19 @@ typedef struct cg_impl {
  * state_bits (16 or 32; fixed point only).  Refuses with PZ_ERR_INPUT
  * naming codegen.coef_bits or codegen.state_bits when the quantized closed
  * loop (plant p) loses stability margin (1 - rho_q < (1 - rho_d) / 2) or
- * the rounding noise at a sensor exceeds the ADC noise hw->noise_rms. */
+ * when the worst-case (L1) error that the fixed-point rounding (half an LSB
+ * per state update and per output) can cause at a sensor exceeds the ADC
+ * noise (max of hw->noise_rms and the ADC quantization noise): then the
+ * fixed-point controller cannot stay within a few dB of the double one. */
 int cg_impl_build(pz_ctx *c, const cg_real *r, const cg_scale *s,
                   const cg_plant *p, const cg_hw *hw, int numeric,
                   int coef_bits, int state_bits, cg_impl **im);
+/* As cg_impl_build; force = 1 computes the checks but refuses nothing (the
+ * tests use it to show that a refused word length does fail in closed
+ * loop). */
+int cg_impl_build_ex(pz_ctx *c, const cg_real *r, const cg_scale *s,
+                     const cg_plant *p, const cg_hw *hw, int numeric,
+                     int coef_bits, int state_bits, int force, cg_impl **im);
 void cg_impl_free(pz_ctx *c, cg_impl **im);
 
 /* ---- host emulation of the generated arithmetic ---------------------- */
