@@ -14,6 +14,7 @@ add_library(pz_runtime_host
   src/rt_plant.c
   src/rt_signal.c
   src/rt_sim.c
+  src/rt_gen.c
   )
 add_library(piezoshell::runtime_host ALIAS pz_runtime_host)
 target_include_directories(pz_runtime_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

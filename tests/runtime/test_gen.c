@@ -1,0 +1,251 @@
+/* test_gen.c: the loop runs the generated code itself.
+ *
+ * The synthetic design (tests/data/synthetic/design) is emitted by the
+ * codegen module's own API (cg_inputs_load, cg_realize, cg_scale_compute,
+ * cg_impl_build, cg_emit) in double, float, fixed 32/32 and fixed 16/32,
+ * then compiled with the system C compiler into a shared object and
+ * loaded (runtime/rt_gen.h).  Oracles:
+ *  - the emitted test vectors (made by the generator's reference
+ *    arithmetic): driven through the same shim the simulation uses, u must
+ *    equal the vectors bit for bit in fixed point and in double, and within
+ *    <PREFIX>_VEC_TOL of the RMS of u in float (codegen issue 6: float
+ *    within 1e-5 of double relative to RMS);
+ *  - in closed loop with the 20-mode truth model (f1 sine, default signal
+ *    chain), every build gives the reference double controller's
+ *    amplitude_ratio to within 1 % and a u trajectory within 1 % RMS
+ *    (the builds differ by rounding far below the 16-bit DAC's LSB, so the
+ *    two loops see nearly the same ADC codes).
+ */
+#include "pz_test.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "codegen/cg.h"
+#include "rt_refctrl.h"
+#include "runtime/rt_gen.h"
+#include "runtime/rt_plant.h"
+#include "runtime/rt_sim.h"
+
+enum { FB = 1, ACT = 4 };
+
+typedef struct variant {
+    int numeric, cb, sb;
+    const char *name;
+} variant;
+
+static const variant VARIANTS[] = {
+    {CG_NUM_DOUBLE, 0, 0, "double"},
+    {CG_NUM_FLOAT, 0, 0, "float"},
+    {CG_NUM_FIXED, 32, 32, "fixed 32/32"},
+    {CG_NUM_FIXED, 16, 32, "fixed 16/32"},
+};
+#define NVAR ((int)(sizeof VARIANTS / sizeof VARIANTS[0]))
+
+static cg_hw test_hw(void)
+{
+    cg_hw hw;
+    rt_chain ch;
+    rt_chain_default(&ch);               /* the same chain the sim uses */
+    hw.y_fs = ch.adc_max;
+    hw.u_fs = ch.dac_max;
+    hw.amp_gain = ch.amp_gain;
+    hw.amp_limit = ch.amp_limit;
+    hw.noise_rms = ch.noise_rms;
+    hw.w_max = 1.0;
+    hw.adc_bits = ch.adc_bits;
+    hw.dac_bits = ch.dac_bits;
+    return hw;
+}
+
+/* Emit variant v of the synthetic design into dir/ctrl/. */
+static void emit(pz_ctx *c, const variant *v, const char *dir)
+{
+    cg_inputs *in = NULL;
+    cg_real *r = NULL;
+    cg_scale *s = NULL;
+    cg_impl *im = NULL;
+    cg_hw hw = test_hw();
+    cg_emit_info info;
+    char dd[2048], rd[2048];
+    int st;
+    snprintf(dd, sizeof dd, "%s", pz_test_src("tests/data/synthetic/design"));
+    snprintf(rd, sizeof rd, "%s", pz_test_src("tests/data/synthetic/reduce"));
+    assert_int_equal(cg_inputs_load(c, dd, rd, &in), PZ_OK);
+    assert_int_equal(cg_realize(c, &in->d, &r), PZ_OK);
+    assert_int_equal(cg_scale_compute(c, r, &in->p, &hw, &s), PZ_OK);
+    st = cg_impl_build(c, r, s, &in->p, &hw, v->numeric, v->cb, v->sb, &im);
+    if (st != PZ_OK) print_error("%s\n", c->msg);
+    assert_int_equal(st, PZ_OK);
+    memset(&info, 0, sizeof info);
+    info.prefix = "ctrl";
+    info.casename = "synthetic";
+    info.input_hash = "0123456789abcdef";
+    info.ynames = (const char *const *)in->ynames;
+    info.unames = (const char *const *)in->unames;
+    info.T = in->d.T;
+    info.nvec = 1000;
+    assert_int_equal(cg_emit(c, im, r, s, &in->p, &hw, &info, dir), PZ_OK);
+    cg_impl_free(c, &im);
+    cg_scale_free(c, &s);
+    cg_real_free(c, &r);
+    cg_inputs_free(c, &in);
+}
+
+static rt_gen *emit_and_load(pz_ctx *c, int k)
+{
+    char name[64], dir[4096];
+    rt_gen *g = NULL;
+    int st;
+    snprintf(name, sizeof name, "gen_%d", k);
+    snprintf(dir, sizeof dir, "%s", pz_test_tmpdir(name));
+    emit(c, &VARIANTS[k], dir);
+    strncat(dir, "/ctrl", sizeof dir - strlen(dir) - 1);
+    st = rt_gen_load(c, dir, "ctrl", 20.0, &g);
+    if (st != PZ_OK) print_error("%s\n", c->msg);
+    assert_int_equal(st, PZ_OK);
+    return g;
+}
+
+static void test_vectors(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    int k;
+    for (k = 0; k < NVAR; k++) {
+        rt_gen *g = emit_and_load(c, k);
+        long n = rt_gen_nvec(g), i;
+        double y[RT_MAX_NY], ua[RT_MAX_NU], uref[RT_MAX_NU], u[RT_MAX_NU];
+        double maxerr = 0.0, ss = 0.0;
+        int j, nu = rt_gen_nu(g);
+        assert_int_equal(rt_gen_ny(g), 1);
+        assert_int_equal(nu, 1);
+        assert_true(n > 0);
+        rt_gen_reset(g);
+        for (i = 0; i < n; i++) {
+            rt_gen_vec(g, i, y, ua, uref);
+            rt_gen_output_frac(g, y, u);
+            for (j = 0; j < nu; j++) {
+                maxerr = fmax(maxerr, fabs(u[j] - uref[j]));
+                ss += uref[j] * uref[j];
+            }
+            rt_gen_update_frac(g, y, ua);
+        }
+        ss = sqrt(ss / (double)(n * nu));
+        print_message("%-12s %ld vectors: max |u - vec_u| = %.3g (%.3g of RMS "
+                      "%.3g), state %d bytes\n", VARIANTS[k].name, n, maxerr,
+                      maxerr / ss, ss, rt_gen_nx_bytes(g));
+        if (VARIANTS[k].numeric == CG_NUM_FLOAT)
+            assert_true(maxerr <= 1e-5 * ss);
+        else
+            assert_true(maxerr == 0.0);           /* bit for bit */
+        rt_gen_free(c, &g);
+    }
+}
+
+static void test_closed_loop_builds(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    rt_model *m = NULL;
+    rt_plant *p = NULL;
+    rt_refctrl *ref = NULL;
+    rt_excitation exc;
+    rt_sim_cfg cfg;
+    rt_sim_log *lref = NULL;
+    rt_metrics mref;
+    rt_ctrl ops;
+    rt_loop L;
+    int k;
+    assert_int_equal(rt_model_load(c, pz_test_src("tests/data/synthetic/reduce/truth"),
+                                   &m), PZ_OK);
+    assert_int_equal(rt_plant_new(c, m, 1e-3, 1, &p), PZ_OK);
+    assert_int_equal(rt_refctrl_load(c, pz_test_src("tests/data/synthetic/design"),
+                                     &ref), PZ_OK);
+    rt_sim_cfg_default(&cfg);
+    memset(&exc, 0, sizeof exc);
+    exc.kind = RT_EX_SINE;
+    exc.f = 9.573;
+    exc.amplitude = 1.0;
+    cfg.exc = &exc;
+    cfg.nexc = 1;
+    cfg.sensor[0] = FB;
+    cfg.actuator[0] = ACT;
+    cfg.duration = 10.0;
+    cfg.control_on = 5.0;
+    rt_refctrl_ops(ref, &ops);
+    assert_int_equal(rt_sim_run(c, &cfg, p, &ops, &lref, NULL), PZ_OK);
+    assert_int_equal(rt_metrics_compute(c, lref, &cfg, FB, &mref), PZ_OK);
+    print_message("reference double: amplitude_ratio %.5g\n",
+                  mref.amplitude_ratio);
+    for (k = 0; k < NVAR; k++) {
+        rt_gen *g = emit_and_load(c, k);
+        rt_sim_log *log = NULL;
+        rt_metrics mt;
+        double du = 0.0, uu = 0.0;
+        long i;
+        rt_gen_ops(g, &ops);
+        assert_int_equal(rt_sim_run(c, &cfg, p, &ops, &log, &L), PZ_OK);
+        assert_int_equal(rt_metrics_compute(c, log, &cfg, FB, &mt), PZ_OK);
+        for (i = 0; i < log->n; i++) {
+            double a = log->u[(size_t)i * 6 + ACT], b = lref->u[(size_t)i * 6 + ACT];
+            du += (a - b) * (a - b);
+            uu += b * b;
+        }
+        print_message("%-12s amplitude_ratio %.5g, u_rms %.4g V, u diff %.3g "
+                      "of RMS, loop flags %#x\n", VARIANTS[k].name,
+                      mt.amplitude_ratio, mt.u_rms, sqrt(du / uu), L.flags);
+        assert_close(mt.amplitude_ratio, mref.amplitude_ratio, 0.01, 0);
+        assert_true(sqrt(du / uu) < 0.01);
+        assert_false(L.flags & (RT_F_SAFE | RT_F_CTRL));
+        rt_metrics_free(c, &mt);
+        rt_sim_log_free(c, &log);
+        rt_gen_free(c, &g);
+    }
+    rt_metrics_free(c, &mref);
+    rt_sim_log_free(c, &lref);
+    rt_refctrl_free(c, &ref);
+    rt_plant_free(c, &p);
+    rt_model_free(c, &m);
+}
+
+static void test_load_errors(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    rt_gen *g = NULL;
+    const char *dir = pz_test_tmpdir("gen_bad");
+    char path[4096];
+    int st = rt_gen_load(c, dir, "ctrl", 20.0, &g);
+    assert_status_msg(c, st, PZ_ERR_INPUT, "ctrl.h|missing");
+    assert_null(g);
+    pz_ctx_clear(c);
+    st = rt_gen_load(c, dir, "Bad-Name", 20.0, &g);
+    assert_status_msg(c, st, PZ_ERR_INPUT, "sim.controller|Bad-Name");
+    pz_ctx_clear(c);
+    /* a folder whose code does not compile */
+    snprintf(path, sizeof path, "%s/ctrl.h", dir);
+    pz_test_write(path, "#error broken header\n");
+    snprintf(path, sizeof path, "%s/ctrl_vectors.h", dir);
+    pz_test_write(path, "\n");
+    snprintf(path, sizeof path, "%s/ctrl.c", dir);
+    pz_test_write(path, "\n");
+    snprintf(path, sizeof path, "%s/ctrl_data.c", dir);
+    pz_test_write(path, "\n");
+    snprintf(path, sizeof path, "%s/ctrl_vectors.c", dir);
+    pz_test_write(path, "\n");
+    st = rt_gen_load(c, dir, "ctrl", 20.0, &g);
+    assert_status_msg(c, st, PZ_ERR_INPUT, "does not compile|broken header");
+    assert_null(g);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(test_vectors, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_closed_loop_builds,
+                                        pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_load_errors, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+    };
+    return cmocka_run_group_tests_name("runtime.gen", tests, NULL, NULL);
+}
