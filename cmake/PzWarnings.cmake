@@ -10,7 +10,7 @@ endif()
 if(PIEZOSHELL_SANITIZE)
   # Sanitizers apply to every target of the build (libraries, tests, the
   # command), so they are set globally here rather than per target.
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+  add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
