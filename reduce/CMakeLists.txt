@@ -14,6 +14,7 @@ add_library(pz_reduce
   src/modes.c
   src/ss.c
   src/participation.c
+  src/stage.c
   )
 add_library(piezoshell::reduce ALIAS pz_reduce)
 target_include_directories(pz_reduce PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
@@ -23,3 +24,5 @@ target_link_libraries(pz_reduce
   PUBLIC pz_core
   PRIVATE pz_warnings SuiteSparse::CHOLMOD LAPACKE::LAPACKE Eigen3::Eigen
           Spectra::Spectra MUMPS::dmumps_seq)
+# cli/ links the stage (rd_stage) when this is set
+set_target_properties(pz_reduce PROPERTIES PZ_PROVIDES_STAGE TRUE)
