@@ -295,6 +295,17 @@ static int seq_of_strings(pz_ctx *c, pz_ynode *map, const char *key,
     return st;
 }
 
+/* a weight in the manifest: the number for a scalar, the values for a
+ * diagonal, else the word (identity, matrix) */
+static int set_weight(pz_ctx *c, pz_ynode *map, const char *key,
+                      const dsn_weight *w, const char *text)
+{
+    if (w->kind == DSN_W_SCALAR) return pz_ymap_set_real(c, map, key, w->s);
+    if (w->kind == DSN_W_DIAG) return pz_ymap_set_reals(c, map, key, w->v,
+                                                         w->nv);
+    return pz_ymap_set_str(c, map, key, text);
+}
+
 static int dare_node(pz_ctx *c, pz_ynode *map, const char *prefix,
                      const dsn_dare_info *i)
 {
@@ -500,11 +511,11 @@ static int dsn_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     }
     TRY(pz_ymap_set_at(c, man, "data.tones", tones));
     tones = NULL;
-    TRY(pz_ymap_set_str(c, man, "data.lq.Q", qtext));
-    TRY(pz_ymap_set_str(c, man, "data.lq.R", rtext));
+    TRY(set_weight(c, man, "data.lq.Q", &o.Q, qtext));
+    TRY(set_weight(c, man, "data.lq.R", &o.R, rtext));
     TRY(dare_node(c, man, "data.lq", &d->lq));
-    TRY(pz_ymap_set_str(c, man, "data.kalman.Qw", qwtext));
-    TRY(pz_ymap_set_str(c, man, "data.kalman.Rv", rvtext));
+    TRY(set_weight(c, man, "data.kalman.Qw", &o.Qw, qwtext));
+    TRY(set_weight(c, man, "data.kalman.Rv", &o.Rv, rvtext));
     TRY(pz_ymap_set_str(c, man, "data.kalman.form", "current"));
     TRY(dare_node(c, man, "data.kalman", &d->kf));
     if (d->an != NULL) {
