@@ -424,6 +424,31 @@ static const char *kind_name(int k)
                                                              : "resonator";
 }
 
+/* Row i belongs to a resonator block. */
+static int im_row_resonator(const cg_impl *im, int i)
+{
+    int k;
+    for (k = 0; k < im->nblk; k++)
+        if (i >= im->bstart[k] && i < im->bstart[k + 1])
+            return im->bkind[k] == CG_BLK_RESONATOR;
+    return 0;
+}
+
+/* The resonator coefficient of row i (row 1: +E on x2, row 2: -E on x1). */
+static int64_t resonator_E(const cg_impl *im, int i)
+{
+    return im->qa[2 * i] != 0 ? im->qa[2 * i] : im->qa[2 * i + 1];
+}
+
+/* E = hi 2^esplit + lo with 0 <= lo < 2^esplit (floor division, no
+ * shifts of negative values). */
+static void resonator_split(const cg_impl *im, int i, int64_t *hi, int64_t *lo)
+{
+    int64_t E = resonator_E(im, i), M = (int64_t)1 << im->esplit;
+    *lo = ((E % M) + M) % M;
+    *hi = (E - *lo) / M;
+}
+
 static int check_prefix(pz_ctx *c, const char *prefix)
 {
     const char *q;
@@ -515,6 +540,7 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
     SET("QS", "%d", fixed ? im->state_bits - 1 : 0);
     SET("SB", "%d", fixed ? im->state_bits : 0);
     SET("XMAX", "%lld", (long long)im->xmax);
+    SET("ESPLIT", "%d", fixed ? im->esplit : 0);
     SET("ACC_BOUND", "2^%.2f", im->acc_bound > 0 ? log2(im->acc_bound) : 0.0);
     SET("NVEC", "%d", nvec);
     SET("VEC_TOL", "%s", fixed ? "0.0" : isf ? "1e-5" : "1e-9");
@@ -679,7 +705,16 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
     sb_printf(&b, "    /* a: delta-form coefficients on the block's states */\n    {\n");
     for (i = 0; i < nz; i++) {
         sb_printf(&b, "     ");
-        QROW(a, qa, fa, i, 2);
+        if (fixed && im_row_resonator(im, i)) {
+            int64_t hi, lo;
+            resonator_split(im, i, &hi, &lo);
+            sb_printf(&b, "{%lld, %lld} /* e = %.17g: %s = %lld x 2^-%d */",
+                      (long long)hi, (long long)lo,
+                      ldexp((double)resonator_E(im, i), -im->fa[i]),
+                      "e_hi 2^ESPLIT + e_lo", (long long)resonator_E(im, i),
+                      im->fa[i]);
+        } else
+            QROW(a, qa, fa, i, 2);
         sb_printf(&b, "%s\n", i + 1 < nz ? "," : "");
     }
     sb_printf(&b, "    },\n    /* b: y coefficients */\n    {\n");
@@ -803,16 +838,22 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
 
     /* ---- model.txt: the tables and vectors for independent models ---- */
     sb_printf(&b, "piezoshell-codegen-model 1\nnumeric %s\ncoef_bits %d\n"
-              "state_bits %d\nnx %d\nny %d\nnu %d\nnblk %d\n", numname,
-              im->coef_bits, im->state_bits, nz, ny, nu, im->nblk);
+              "state_bits %d\nesplit %d\nnx %d\nny %d\nnu %d\nnblk %d\n",
+              numname, im->coef_bits, im->state_bits, fixed ? im->esplit : 0,
+              nz, ny, nu, im->nblk);
     for (k = 0; k < im->nblk; k++)
         sb_printf(&b, "block %d %d\n", im->bkind[k], im->bstart[k]);
     for (i = 0; i < nz; i++) {
         if (fixed) {
             sb_printf(&b, "row %d %d %d %d", im->F[i], im->F[i] - im->fa[i],
                       im->F[i] - im->fb[i], im->F[i] - im->fg[i]);
-            for (j = 0; j < 2; j++)
-                sb_printf(&b, " %lld", (long long)im->qa[2 * i + j]);
+            if (im_row_resonator(im, i)) {
+                int64_t hi, lo;
+                resonator_split(im, i, &hi, &lo);
+                sb_printf(&b, " %lld %lld", (long long)hi, (long long)lo);
+            } else
+                for (j = 0; j < 2; j++)
+                    sb_printf(&b, " %lld", (long long)im->qa[2 * i + j]);
             for (j = 0; j < ny; j++)
                 sb_printf(&b, " %lld", (long long)im->qb[(size_t)i * ny + j]);
             for (j = 0; j < nu; j++)

@@ -64,8 +64,9 @@ void cg_impl_free(pz_ctx *c, cg_impl **pim)
  * Returns the partial-sum bound through *bound, or PZ_ERR_INPUT when a
  * coefficient does not fit. */
 static int quant_row(pz_ctx *c, int cb, int ngrp, const double *const *co,
-                     const int *len, const double *X, int64_t *const *q,
-                     int *f, int *F, double *bound, const char *what, int row)
+                     const int *len, const double *X, const double *qmaxg,
+                     int64_t *const *q, int *f, int *F, double *bound,
+                     const char *what, int row)
 {
     double L = 0.0, qmax = ldexp(1.0, cb - 1) - 1.0;
     int g, j, fcap, Fr = 0, present = 0;
@@ -90,6 +91,7 @@ static int quant_row(pz_ctx *c, int cb, int ngrp, const double *const *co,
                     q[g][j] = 0;
                 continue;
             }
+            qmax = qmaxg && qmaxg[g] > 0.0 ? qmaxg[g] : ldexp(1.0, cb - 1) - 1.0;
             f[g] = (int)floor(log2(qmax / M));
             while (ldexp(M, f[g]) > qmax)
                 f[g]--;
@@ -295,6 +297,15 @@ int cg_impl_build_ex(pz_ctx *c, const cg_real *r, const cg_scale *s,
     if (numeric == CG_NUM_FIXED) {
         int sb = state_bits;
         double XA = ldexp(1.0, sb - 1), XG = ldexp(1.0, sb);
+        int *rkind = pz_calloc(c, (size_t)nz + 1, sizeof(int));
+        if (!rkind) {
+            st = PZ_ERR_NOMEM;
+            goto done;
+        }
+        for (k = 0; k < r->nblk; k++)
+            for (i = r->bstart[k]; i < r->bstart[k + 1]; i++)
+                rkind[i] = r->bkind[k];
+        im->esplit = coef_bits == 16 ? 15 : 0;
         im->xmax = ((int64_t)1 << (sb - 1)) - 1;
         im->ulimq = (int64_t)floor(im->ulim * (double)im->xmax);
         for (i = 0; i < nz; i++) {
@@ -307,9 +318,17 @@ int cg_impl_build_ex(pz_ctx *c, const cg_real *r, const cg_scale *s,
             q[1] = im->qb + (size_t)i * ny;
             co[2] = im->g + (size_t)i * nu; len[2] = nu; X[2] = XG;
             q[2] = im->qg + (size_t)i * nu;
-            if ((st = quant_row(c, coef_bits, 3, co, len, X, q, f, &im->F[i],
-                                &bnd, "state", i)))
-                goto done;
+            {
+                /* a resonator's e is stored split, e_hi 2^esplit + e_lo */
+                double qm[3] = {0.0, 0.0, 0.0};
+                if (rkind[i] == CG_BLK_RESONATOR)
+                    qm[0] = ldexp(1.0, coef_bits - 1 + im->esplit) - 1.0;
+                if ((st = quant_row(c, coef_bits, 3, co, len, X, qm, q, f,
+                                    &im->F[i], &bnd, "state", i))) {
+                    pz_free(c, rkind);
+                    goto done;
+                }
+            }
             im->fa[i] = f[0];
             im->fb[i] = f[1];
             im->fg[i] = f[2];
@@ -325,15 +344,18 @@ int cg_impl_build_ex(pz_ctx *c, const cg_real *r, const cg_scale *s,
             q[0] = im->qc + (size_t)m * nz;
             co[1] = im->dm + (size_t)m * ny; len[1] = ny; X[1] = XA;
             q[1] = im->qd + (size_t)m * ny;
-            if ((st = quant_row(c, coef_bits, 2, co, len, X, q, f, &im->Fu[m],
-                                &bnd, "output", m)))
+            if ((st = quant_row(c, coef_bits, 2, co, len, X, NULL, q, f,
+                                &im->Fu[m], &bnd, "output", m))) {
+                pz_free(c, rkind);
                 goto done;
+            }
             im->fc[m] = f[0];
             im->fd[m] = f[1];
             if (bnd > big)
                 big = bnd;
         }
         im->acc_bound = big;
+        pz_free(c, rkind);
         /* resonators: one exponent for both rows, so that q21 = -q12 and
          * the determinant of the quantized block is exactly 1 */
         for (k = 0; k < r->nblk; k++) {

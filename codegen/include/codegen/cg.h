@@ -154,6 +154,9 @@ typedef struct cg_impl {
     int *F;               /* nz row exponent (max of the groups)           */
     int *fc, *fd, *Fu;    /* nu                                            */
     int64_t xmax;         /* 2^(state_bits-1) - 1                          */
+    int esplit;           /* resonator e = E 2^-fa stored as e_hi 2^esplit
+                             + e_lo, 0 <= e_lo < 2^esplit (15 for 16-bit
+                             coefficients, 0 for 32: e_hi = E, e_lo = 0)   */
     int64_t ulimq;        /* round(ulim * xmax)                            */
     double acc_bound;     /* largest bound of a partial sum (<= 2^62.5)    */
     /* checks */

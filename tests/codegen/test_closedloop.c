@@ -1,0 +1,186 @@
+/* test_closedloop.c: the generated controller in closed loop with the
+ * design's discrete plant (cl_harness.c, compiled against the emitted
+ * folder), with the ADC noise and quantization and the DAC of the
+ * hardware section, the three design tones as disturbance.
+ * Acceptance (issue 6): each tone attenuated by >= 60 dB relative to open
+ * loop, or to within 3 dB of the double controller, whichever is weaker,
+ * over the window [10 s, 20 s] after switch-on; broadband residual within
+ * 6 dB of the double controller's; no state saturation (status word).
+ * At 1 kHz and 10 kHz: double, float, fixed 32/32 and 16/32.  And 16/16
+ * at 10 kHz, which the generator refuses (test_emit.c), forced here, to
+ * show whether simulation confirms the refusal (reported, see below). */
+#include <math.h>
+#include <unistd.h>
+
+#include "cg_test.h"
+#include "core/dense.h"
+
+typedef struct variant {
+    int numeric, cb, sb, force;
+    const char *name;
+} variant;
+
+static const variant VARIANTS[] = {
+    {CG_NUM_DOUBLE, 0, 0, 0, "double"},
+    {CG_NUM_FLOAT, 0, 0, 0, "float"},
+    {CG_NUM_FIXED, 32, 32, 0, "fixed 32/32"},
+    {CG_NUM_FIXED, 16, 32, 0, "fixed 16/32"},
+    {CG_NUM_FIXED, 16, 16, 1, "fixed 16/16 (refused; forced)"},
+};
+enum { NVAR = sizeof VARIANTS / sizeof VARIANTS[0] };
+
+typedef struct result {
+    double tone[3], broad, umax;
+    unsigned long status;
+} result;
+
+static void write_plant(const cg_inputs *in, const cg_hw *hw, const char *path)
+{
+    FILE *f = fopen(path, "w");
+    const cg_plant *p = &in->p;
+    int np = p->Phi->m, i, j, k;
+    assert_non_null(f);
+    fprintf(f, "%d %d %d %d %.17g\n", np, p->Gamma->n, p->C->m, p->Eps->n,
+            in->d.T);
+    for (i = 0; i < np; i++)
+        for (j = 0; j < np; j++)
+            fprintf(f, "%.17g\n", PZ_AT(p->Phi, i, j));
+    for (i = 0; i < np; i++)
+        for (j = 0; j < p->Gamma->n; j++)
+            fprintf(f, "%.17g\n", PZ_AT(p->Gamma, i, j));
+    for (i = 0; i < np; i++)
+        for (j = 0; j < p->Eps->n; j++)
+            fprintf(f, "%.17g\n", PZ_AT(p->Eps, i, j));
+    for (i = 0; i < p->C->m; i++)
+        for (j = 0; j < np; j++)
+            fprintf(f, "%.17g\n", PZ_AT(p->C, i, j));
+    fprintf(f, "%.17g %.17g %.17g %.17g %.17g %d %d %.17g %d\n", hw->y_fs,
+            hw->u_fs, hw->amp_gain, hw->amp_limit, hw->noise_rms,
+            hw->adc_bits, hw->dac_bits, hw->w_max, in->d.ntones);
+    for (k = 0; k < in->d.ntones; k++)
+        fprintf(f, "%.17g\n", in->freq_hz[k]);
+    fclose(f);
+}
+
+static void run_harness(const char *dir, const char *plant, int mode,
+                        result *res)
+{
+    char cmd[4096], line[256];
+    FILE *p;
+    int nt = 0;
+    snprintf(cmd, sizeof cmd,
+             "cd %s/ctrl && cc -std=c99 -O2 -I. -o harness %s ctrl.c "
+             "ctrl_data.c -lm && ./harness %s %d 10 10 1 > cl.txt", dir,
+             pz_test_src("tests/codegen/cl_harness.c"), plant, mode);
+    if (system(cmd) != 0) {
+        print_error("failed: %s\n", cmd);
+        fail();
+    }
+    snprintf(cmd, sizeof cmd, "%s/ctrl/cl.txt", dir);
+    p = fopen(cmd, "r");
+    assert_non_null(p);
+    memset(res, 0, sizeof *res);
+    while (fgets(line, sizeof line, p)) {
+        double f, a;
+        if (sscanf(line, "tone %lf %lf", &f, &a) == 2 && nt < 3)
+            res->tone[nt++] = a;
+        sscanf(line, "broadband %lf", &res->broad);
+        sscanf(line, "umax %lf", &res->umax);
+        sscanf(line, "status %lx", &res->status);
+    }
+    fclose(p);
+    assert_int_equal(nt, 3);
+}
+
+static void closed_loop(pz_ctx *c, int tenk)
+{
+    cg_inputs *in = cg_test_load(c, tenk);
+    cg_real *r = NULL;
+    cg_scale *s = NULL;
+    cg_hw hw = cg_test_hw();
+    result ol, cl[NVAR];
+    char plant[1100], dirs[NVAR][1024];
+    int v, t;
+    assert_int_equal(cg_realize(c, &in->d, &r), PZ_OK);
+    assert_int_equal(cg_scale_compute(c, r, &in->p, &hw, &s), PZ_OK);
+    for (v = 0; v < NVAR; v++) {
+        cg_impl *im = NULL;
+        cg_emit_info info;
+        char name[64];
+        snprintf(name, sizeof name, "cl%s_%d", tenk ? "10k" : "1k", v);
+        snprintf(dirs[v], sizeof dirs[v], "%s", pz_test_tmpdir(name));
+        assert_int_equal(cg_impl_build_ex(c, r, s, &in->p, &hw, VARIANTS[v].numeric,
+                                          VARIANTS[v].cb, VARIANTS[v].sb,
+                                          VARIANTS[v].force, &im), PZ_OK);
+        memset(&info, 0, sizeof info);
+        info.prefix = "ctrl";
+        info.T = in->d.T;
+        info.nvec = 200;
+        assert_int_equal(cg_emit(c, im, r, s, &in->p, &hw, &info, dirs[v]), PZ_OK);
+        cg_impl_free(c, &im);
+    }
+    snprintf(plant, sizeof plant, "%s/plant.txt", dirs[0]);
+    write_plant(in, &hw, plant);
+    run_harness(dirs[0], plant, 0, &ol);
+    print_message("%s open loop: tones %.4g %.4g %.4g V, broadband %.4g V\n",
+                  tenk ? "10 kHz" : "1 kHz", ol.tone[0], ol.tone[1], ol.tone[2],
+                  ol.broad);
+    for (v = 0; v < NVAR; v++) {
+        double att[3];
+        run_harness(dirs[v], plant, 1, &cl[v]);
+        for (t = 0; t < 3; t++)
+            att[t] = 20.0 * log10(cl[v].tone[t] / ol.tone[t]);
+        print_message("%s %-30s attenuation %7.1f %7.1f %7.1f dB, broadband "
+                      "%.4g V (%+.2f dB vs double), |u| <= %.3g V, status 0x%lx\n",
+                      tenk ? "10 kHz" : "1 kHz", VARIANTS[v].name, att[0],
+                      att[1], att[2], cl[v].broad,
+                      20.0 * log10(cl[v].broad / cl[0].broad), cl[v].umax,
+                      cl[v].status);
+        {
+            int ok = 1;
+            double margin = -HUGE_VAL;
+            for (t = 0; t < 3; t++) {
+                double att_d = 20.0 * log10(cl[0].tone[t] / ol.tone[t]);
+                double need = fmax(-60.0, att_d + 3.0);
+                ok = ok && att[t] <= need;
+                margin = fmax(margin, att[t] - need);
+            }
+            ok = ok && 20.0 * log10(cl[v].broad / cl[0].broad) <= 6.0;
+            ok = ok && (cl[v].status & (CG_ST_SAT_X | CG_ST_FAULT)) == 0;
+            if (VARIANTS[v].force) {
+                /* refused by the generator: at 1 kHz the simulation
+                 * confirms it (a tone misses the bar); at 10 kHz it is
+                 * reported (measured: within 1 dB of the bar) */
+                print_message("    refused variant %s the acceptance test "
+                              "(worst tone %.1f dB from the bar)\n",
+                              ok ? "passes" : "fails", margin);
+                if (!tenk)
+                    assert_false(ok);
+                continue;
+            }
+            assert_true(ok);
+        }
+    }
+    cg_scale_free(c, &s);
+    cg_real_free(c, &r);
+    cg_inputs_free(c, &in);
+}
+
+static void test_closed_loop_1k(void **state)
+{
+    closed_loop((pz_ctx *)*state, 0);
+}
+
+static void test_closed_loop_10k(void **state)
+{
+    closed_loop((pz_ctx *)*state, 1);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(test_closed_loop_1k, pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_closed_loop_10k, pz_test_ctx_setup, pz_test_ctx_teardown),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
