@@ -125,7 +125,7 @@ def main():
     ap.add_argument("--k", type=int, nargs="*", default=[20])
     ap.add_argument("--K")
     ap.add_argument("--M")
-    ap.add_argument("--build", default=os.path.join(ROOT, "build-reduce"))
+    ap.add_argument("--build", default=os.path.join(ROOT, "build-reduce"))  # needs pz_reduce built
     ap.add_argument("--no-scipy", action="store_true")
     ap.add_argument("--out", default=os.path.join(HERE, "results.md"))
     ap.add_argument("--tol", type=float, default=1e-10)

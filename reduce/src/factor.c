@@ -53,6 +53,30 @@ static void rd_wrap(const pz_sparse *A, cholmod_sparse *S)
     S->packed = 1;
 }
 
+/* X, Y (n x nrhs) and E (nrhs x maxesize) as cholmod_l_solve2 wants them
+ * for a supernodal L (cholmod_solve.c: ensure_dense of each), so that a
+ * solve allocates nothing. */
+static int rd_factor_reserve(rd_factor *F, int nrhs)
+{
+    size_t n = (size_t)F->n, k = (size_t)nrhs, me = F->L->maxesize;
+    if (F->X != NULL && F->X->ncol == k) return PZ_OK;
+    pz_suitesparse_install(F->c);
+    cholmod_l_free_dense(&F->X, &F->cm);
+    cholmod_l_free_dense(&F->Y, &F->cm);
+    cholmod_l_free_dense(&F->E, &F->cm);
+    F->X = cholmod_l_allocate_dense(n, k, n, CHOLMOD_REAL, &F->cm);
+    F->Y = cholmod_l_allocate_dense(n, k, n, CHOLMOD_REAL, &F->cm);
+    F->E = cholmod_l_allocate_dense(k, me, k, CHOLMOD_REAL,
+                                    &F->cm);
+    if (F->X == NULL || F->Y == NULL || F->E == NULL) {
+        cholmod_l_free_dense(&F->X, &F->cm);
+        cholmod_l_free_dense(&F->Y, &F->cm);
+        cholmod_l_free_dense(&F->E, &F->cm);
+        return rd_cm_status(F->c, &F->cm, "cholmod_l_allocate_dense");
+    }
+    return PZ_OK;
+}
+
 int rd_factor_new(pz_ctx *c, const pz_sparse *A, rd_factor **Fout,
                   int64_t *bad_col)
 {
@@ -103,17 +127,12 @@ int rd_factor_new(pz_ctx *c, const pz_sparse *A, rd_factor **Fout,
         goto done;
     }
     /* The solve workspace, allocated here (cholmod_l_solve2 reuses X, Y, E
-     * of these sizes): CHOLMOD 3.0's solve2 does not survive a failed
-     * allocation of its own workspace. */
-    F->X = cholmod_l_allocate_dense((size_t)A->n, 1, (size_t)A->n,
-                                    CHOLMOD_REAL, &F->cm);
-    F->Y = cholmod_l_allocate_dense((size_t)A->n, 1, (size_t)A->n,
-                                    CHOLMOD_REAL, &F->cm);
-    F->E = cholmod_l_allocate_dense(F->L->maxesize, 1, F->L->maxesize,
-                                    CHOLMOD_REAL, &F->cm);
-    if (F->X == NULL || F->Y == NULL || F->E == NULL ||
-        !cholmod_l_allocate_work(0, 0, 0, &F->cm)) {
-        st = rd_cm_status(c, &F->cm, "cholmod_l_allocate_dense");
+     * of exactly these sizes): CHOLMOD 3.0's solve2 does not survive a
+     * failed allocation of its own workspace. */
+    st = rd_factor_reserve(F, 1);
+    if (st != PZ_OK) goto done;
+    if (!cholmod_l_allocate_work(0, 0, 0, &F->cm)) {
+        st = rd_cm_status(c, &F->cm, "cholmod_l_allocate_work");
         goto done;
     }
     if (c->status == PZ_ERR_NOMEM && st0 != PZ_ERR_NOMEM) {
@@ -131,7 +150,9 @@ int rd_factor_solve(rd_factor *F, const double *b, double *x, int nrhs)
 {
     cholmod_dense B;
     size_t nn = (size_t)F->n * (size_t)nrhs;
+    int st = rd_factor_reserve(F, nrhs);
 
+    if (st != PZ_OK) return st;
     memset(&B, 0, sizeof B);
     B.nrow = (size_t)F->n;
     B.ncol = (size_t)nrhs;

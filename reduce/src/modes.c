@@ -222,6 +222,30 @@ static int rd_check_opts(pz_ctx *c, const rd_modes_opts *o)
     return PZ_OK;
 }
 
+/* F = L L' of K - sigma M (CHOLMOD), timed into R; the user-facing message
+ * when it is not positive definite. */
+static int rd_factor_shifted(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
+                             double sigma, rd_factor **F, rd_modes *R)
+{
+    int st;
+    int64_t bad_col = -1;
+    pz_sparse *A = NULL;
+    double t = rd_now();
+
+    st = rd_shifted_new(c, K, M, sigma, &A);
+    if (st == PZ_OK) st = rd_factor_new(c, A, F, &bad_col);
+    rd_sparse_free(c, &A);
+    R->t_factor += rd_now() - t;
+    if (st == PZ_ERR_NUMERIC)
+        st = PZ_ERROR(c, PZ_ERR_INPUT, "K - sigma M (sigma = %g rad^2/s^2) is"
+                      " not positive definite at DOF %lld: a DOF with neither"
+                      " stiffness nor mass coupling, K not positive"
+                      " semi-definite, or sigma not below the lowest"
+                      " eigenvalue", sigma, (long long)bad_col + 1);
+    if (st == PZ_OK) R->factor_nnz = rd_factor_nnz(*F);
+    return st;
+}
+
 int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
                      const rd_modes_opts *o, rd_modes **modes)
 {
@@ -230,8 +254,6 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
     double t0 = rd_now(), t, rmax = 0.0, sigma, lam_b = 0.0;
     double count_shift = 0.0, knorm, mnorm;
     long nb = 0, cnt = 0;
-    int64_t bad_col = -1;
-    pz_sparse *A = NULL;
     rd_factor *F = NULL;
     pz_mat *Phi = NULL, *KPhi = NULL, *MPhi = NULL, *V = NULL, *T = NULL;
     double *lam = NULL, *lrun = NULL;
@@ -309,23 +331,6 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         goto done;
     }
 
-    /* Factor K - sigma M = L L' */
-    t = rd_now();
-    st = rd_shifted_new(c, K, M, sigma, &A);
-    if (st == PZ_OK) st = rd_factor_new(c, A, &F, &bad_col);
-    R->t_factor = rd_now() - t;
-    if (st == PZ_ERR_NUMERIC) {
-        st = PZ_ERROR(c, PZ_ERR_INPUT, "K - sigma M (sigma = %g rad^2/s^2) is"
-                      " not positive definite at DOF %lld: a DOF with neither"
-                      " stiffness nor mass coupling, K not positive"
-                      " semi-definite, or sigma not below the lowest"
-                      " eigenvalue", sigma, (long long)bad_col + 1);
-        goto done;
-    }
-    if (st != PZ_OK) goto done;
-    rd_sparse_free(c, &A);
-    R->factor_nnz = rd_factor_nnz(F);
-
     lrun = (double *)pz_malloc(c, (size_t)n, sizeof *lrun);
     lam = (double *)pz_malloc(c, (size_t)n, sizeof *lam);
     if (lrun == NULL || lam == NULL) { st = PZ_ERR_NOMEM; goto done; }
@@ -336,6 +341,10 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         int nconv = 0, nev = need, below;
         long nops = 0;
 
+        if (F == NULL) {                 /* first run, or freed for MUMPS */
+            st = rd_factor_shifted(c, K, M, sigma, &F, R);
+            if (st != PZ_OK) goto done;
+        }
         if (nev > n - 1 - nf) nev = n - 1 - nf;
         if (nev < 1) {
             st = PZ_ERROR(c, PZ_ERR_NUMERIC, "missed mode: %ld eigenvalues"
@@ -390,9 +399,27 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         st = rd_rayleigh_ritz(c, Phi, KPhi, MPhi, lam);
         if (st != PZ_OK) goto done;
 
-        /* Count what should be there */
+        /* One step of inverse iteration on every vector found, Phi <- (K -
+         * sigma M)^{-1} M Phi (one block solve), then Rayleigh-Ritz again.
+         * Spectra's test bounds the residual of the shift-inverted
+         * operator; in K phi - lambda M phi the vector's remaining
+         * components along high modes are amplified by up to omega_max^2 /
+         * omega^2.  One solve damps them by (lambda - sigma) /
+         * (lambda_high - sigma). */
+        st = rd_factor_solve(F, MPhi->x, Phi->x, nf);
+        if (st != PZ_OK) goto done;
+        R->nops += nf;
+        rd_sparse_mm(K, Phi, KPhi);
+        rd_sparse_mm(M, Phi, MPhi);
+        st = rd_rayleigh_ritz(c, Phi, KPhi, MPhi, lam);
+        if (st != PZ_OK) goto done;
+
+        /* Count what should be there (the Cholesky factor is freed first:
+         * MUMPS's LDL' then does not add to the peak memory; a re-run
+         * factors again) */
         if (o->select != RD_SELECT_BAND) {
             double lw = lam[want - 1];
+            rd_factor_free(c, &F);
             count_shift = lw + RD_COUNT_GAP * (lw - sigma);
             t = rd_now();
             st = rd_modes_count_below(c, K, M, count_shift, &cnt);
@@ -420,21 +447,6 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         restarts++;
         need = (int)(cnt - below);
     }
-    /* One step of inverse iteration on every vector found, Phi <- (K -
-     * sigma M)^{-1} M Phi, then Rayleigh-Ritz again.  Spectra's test bounds
-     * the residual of the shift-inverted operator; in K phi - lambda M phi
-     * the vector's remaining components along high modes are amplified by
-     * up to omega_max^2 / omega^2.  One solve per vector damps them by
-     * (lambda - sigma) / (lambda_high - sigma). */
-    for (int j = 0; j < nf; j++) {
-        st = rd_factor_solve(F, &PZ_AT(MPhi, 0, j), &PZ_AT(Phi, 0, j), 1);
-        if (st != PZ_OK) goto done;
-    }
-    R->nops += nf;
-    rd_sparse_mm(K, Phi, KPhi);
-    rd_sparse_mm(M, Phi, MPhi);
-    st = rd_rayleigh_ritz(c, Phi, KPhi, MPhi, lam);
-    if (st != PZ_OK) goto done;
     R->nfound = nf;
     R->count_shift = count_shift;
     R->count_below = cnt;
@@ -550,7 +562,6 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
     R = NULL;
     st = warned;
 done:
-    rd_sparse_free(c, &A);
     rd_factor_free(c, &F);
     pz_mat_free(c, &Phi);
     pz_mat_free(c, &KPhi);
