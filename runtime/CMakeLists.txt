@@ -15,6 +15,7 @@ add_library(pz_runtime_host
   src/rt_signal.c
   src/rt_sim.c
   src/rt_gen.c
+  src/rt_stage.c
   )
 add_library(piezoshell::runtime_host ALIAS pz_runtime_host)
 target_include_directories(pz_runtime_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -22,3 +23,5 @@ target_compile_definitions(pz_runtime_host PRIVATE _GNU_SOURCE)
 target_link_libraries(pz_runtime_host
   PUBLIC pz_core pz_runtime_target LAPACKE::LAPACKE
   PRIVATE pz_design pz_warnings m ${CMAKE_DL_LIBS})
+# The command links the sim stage (const pz_stage_def rt_sim_stage).
+set_target_properties(pz_runtime_host PROPERTIES PZ_PROVIDES_STAGE TRUE)
