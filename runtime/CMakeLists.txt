@@ -25,3 +25,12 @@ target_link_libraries(pz_runtime_host
   PRIVATE pz_design pz_warnings m ${CMAKE_DL_LIBS})
 # The command links the sim stage (const pz_stage_def rt_sim_stage).
 set_target_properties(pz_runtime_host PROPERTIES PZ_PROVIDES_STAGE TRUE)
+
+# bench/sim: a simulated minute of the generated order-12 controller with the
+# 20-mode truth model (not a test: run build/bin/bench_sim).
+if(TARGET pz_codegen)
+  add_executable(bench_sim ${PROJECT_SOURCE_DIR}/bench/sim/bench_sim.c)
+  target_link_libraries(bench_sim PRIVATE pz_runtime_host pz_codegen pz_warnings)
+  target_compile_definitions(bench_sim PRIVATE
+    PZ_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+endif()

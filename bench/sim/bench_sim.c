@@ -1,0 +1,151 @@
+/* bench_sim.c: how fast is a long closed-loop simulation?
+ *
+ * A simulated minute at 1 kHz (60000 control periods) of the order-12
+ * synthetic controller (tests/data/synthetic/design: estimator 6 +
+ * internal model 6), emitted by the codegen module in each arithmetic and
+ * run as generated code (compiled with cc, loaded: runtime/rt_gen.h), in
+ * the target-side loop against the 20-mode truth model with static
+ * correction (40 states, 6 actuators, 6 sensors, 3 measurement points),
+ * with the default signal chain (16-bit DAC and ADC, 1 mV noise) and a
+ * sine at f1.  Wall time is the best of 5 runs (CLOCK_MONOTONIC), with the
+ * per-tick log on (as the sim stage runs it).
+ *
+ * usage: bench_sim [SOURCE_DIR]   (default: the source tree it was built in)
+ * Prints one line per arithmetic; exit 1 on a failure.
+ */
+#define _GNU_SOURCE
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "codegen/cg.h"
+#include "core/ctx.h"
+#include "core/stage.h"
+#include "runtime/rt_gen.h"
+#include "runtime/rt_plant.h"
+#include "runtime/rt_sim.h"
+
+#ifndef PZ_SOURCE_DIR_DEFAULT
+#define PZ_SOURCE_DIR_DEFAULT "."
+#endif
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int emit(pz_ctx *c, const char *src, int numeric, int cb, int sb,
+                const char *dir)
+{
+    char dd[4096], rd[4096];
+    cg_inputs *in = NULL;
+    cg_real *r = NULL;
+    cg_scale *s = NULL;
+    cg_impl *im = NULL;
+    cg_emit_info info;
+    cg_hw hw = {10.0, 10.0, 20.0, 200.0, 1e-3, 1.0, 16, 16};
+    int st;
+    snprintf(dd, sizeof dd, "%s/tests/data/synthetic/design", src);
+    snprintf(rd, sizeof rd, "%s/tests/data/synthetic/reduce", src);
+    st = cg_inputs_load(c, dd, rd, &in);
+    if (st == PZ_OK) st = cg_realize(c, &in->d, &r);
+    if (st == PZ_OK) st = cg_scale_compute(c, r, &in->p, &hw, &s);
+    if (st == PZ_OK)
+        st = cg_impl_build(c, r, s, &in->p, &hw, numeric, cb, sb, &im);
+    if (st == PZ_OK) {
+        memset(&info, 0, sizeof info);
+        info.prefix = "ctrl";
+        info.casename = "synthetic";
+        info.input_hash = "0000000000000000";
+        info.ynames = (const char *const *)in->ynames;
+        info.unames = (const char *const *)in->unames;
+        info.T = in->d.T;
+        info.nvec = 100;
+        st = cg_emit(c, im, r, s, &in->p, &hw, &info, dir);
+    }
+    cg_impl_free(c, &im);
+    cg_scale_free(c, &s);
+    cg_real_free(c, &r);
+    cg_inputs_free(c, &in);
+    return st;
+}
+
+int main(int argc, char **argv)
+{
+    static const struct { int numeric, cb, sb; const char *name; } V[] = {
+        {CG_NUM_DOUBLE, 0, 0, "double"},
+        {CG_NUM_FLOAT, 0, 0, "float"},
+        {CG_NUM_FIXED, 32, 32, "fixed 32/32"},
+        {CG_NUM_FIXED, 16, 32, "fixed 16/32"}};
+    const char *src = argc > 1 ? argv[1] : PZ_SOURCE_DIR_DEFAULT;
+    char truth[4096], tmpl[] = "/tmp/bench-sim-XXXXXX", dir[4200];
+    pz_ctx c;
+    rt_model *m = NULL;
+    rt_plant *p = NULL;
+    int k, rep, fail = 0;
+    pz_ctx_init(&c);
+    snprintf(truth, sizeof truth, "%s/tests/data/synthetic/reduce/truth", src);
+    if (rt_model_load(&c, truth, &m) != PZ_OK
+        || rt_plant_new(&c, m, 1e-3, 1, &p) != PZ_OK || mkdtemp(tmpl) == NULL) {
+        fprintf(stderr, "bench_sim: %s\n", c.msg);
+        return 1;
+    }
+    printf("bench_sim: 60 s at 1 kHz, %d-state truth plant (%d modes), "
+           "order-12 generated controller, log on; best of 5\n", m->nx,
+           m->nx / 2);
+    for (k = 0; k < 4; k++) {
+        rt_gen *g = NULL;
+        rt_ctrl ops;
+        rt_sim_cfg cfg;
+        rt_excitation exc;
+        rt_sim_log *log = NULL;
+        double best = 1e30;
+        snprintf(dir, sizeof dir, "%s/v%d", tmpl, k);
+        if (pz_mkdirs(&c, dir) != PZ_OK
+            || emit(&c, src, V[k].numeric, V[k].cb, V[k].sb, dir) != PZ_OK) {
+            fprintf(stderr, "bench_sim: %s: %s\n", V[k].name, c.msg);
+            fail = 1;
+            break;
+        }
+        strncat(dir, "/ctrl", sizeof dir - strlen(dir) - 1);
+        if (rt_gen_load(&c, dir, "ctrl", 20.0, &g) != PZ_OK) {
+            fprintf(stderr, "bench_sim: %s: %s\n", V[k].name, c.msg);
+            fail = 1;
+            break;
+        }
+        rt_gen_ops(g, &ops);
+        rt_sim_cfg_default(&cfg);
+        memset(&exc, 0, sizeof exc);
+        exc.kind = RT_EX_SINE;
+        exc.f = 9.573;
+        exc.amplitude = 1.0;
+        cfg.exc = &exc;
+        cfg.nexc = 1;
+        cfg.sensor[0] = 1;                      /* S2L */
+        cfg.actuator[0] = 4;                    /* A2R */
+        cfg.duration = 60.0;
+        cfg.control_on = 5.0;
+        for (rep = 0; rep < 5; rep++) {
+            double t0 = now(), t;
+            if (rt_sim_run(&c, &cfg, p, &ops, &log, NULL) != PZ_OK) {
+                fprintf(stderr, "bench_sim: %s\n", c.msg);
+                fail = 1;
+                break;
+            }
+            t = now() - t0;
+            if (t < best) best = t;
+            rt_sim_log_free(&c, &log);
+        }
+        printf("  %-12s %.3f s per simulated minute (%.2f us per period)\n",
+               V[k].name, best, best / 60000.0 * 1e6);
+        rt_gen_free(&c, &g);
+    }
+    pz_rmtree(&c, tmpl);
+    rt_plant_free(&c, &p);
+    rt_model_free(&c, &m);
+    return fail;
+}
