@@ -51,6 +51,10 @@ static void compile_and_run(const char *dir, const char *prefix)
     }
     snprintf(cmd, sizeof cmd, "cd %s/%s && ./example", dir, prefix);
     assert_int_equal(run(cmd), 0);
+    /* generated C stays within 80 columns (STYLE.md) */
+    snprintf(cmd, sizeof cmd, "cd %s/%s && test -z \"$(awk 'length > 80' "
+             "*.c *.h)\"", dir, prefix);
+    assert_int_equal(run(cmd), 0);
 }
 
 typedef struct variant {
