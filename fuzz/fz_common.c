@@ -1,0 +1,123 @@
+/* fz_common.c: the checks and scratch files the fuzz harnesses share
+ * (see fz_common.h). */
+#include "fz_common.h"
+
+#include <errno.h>
+#include <ftw.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+void fz_fail(const char *fmt, ...)
+{
+    va_list ap;
+    fprintf(stderr, "fuzz: contract broken: ");
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fprintf(stderr, "\n");
+    abort();
+}
+
+void fz_ctx_begin(pz_ctx *c)
+{
+    pz_ctx_init(c);
+    c->verbosity = 0;
+    c->log = NULL;
+}
+
+/* FZ_VERBOSE=1 in the environment: print each checked status (to see
+ * what a seed reaches; the replay driver is the usual way to run it). */
+static int fz_verbose(void)
+{
+    static int v = -1;
+    if (v < 0) v = getenv("FZ_VERBOSE") != NULL;
+    return v;
+}
+
+void fz_check_status(const pz_ctx *c, int st, const char *what)
+{
+    if (fz_verbose())
+        fprintf(stderr, "  %s: status %d%s%s\n", what, st,
+                st < 0 ? ": " : "", st < 0 ? c->msg : "");
+    if (st != PZ_OK && st != PZ_WARNING && st != PZ_ERR_INPUT &&
+        st != PZ_ERR_NOMEM)
+        fz_fail("%s: status %d (message: %s)", what, st, c->msg);
+    if (st < 0) {
+        if (c->msg[0] == '\0')
+            fz_fail("%s: status %d without a message", what, st);
+        if (strchr(c->msg, '\n') != NULL)
+            fz_fail("%s: the message is not one line: %s", what, c->msg);
+        if (c->status != st && c->status >= 0)
+            fz_fail("%s: returned %d but the context holds %d (%s)", what,
+                    st, c->status, c->msg);
+    }
+}
+
+void fz_ctx_end(pz_ctx *c, int st, const char *what)
+{
+    fz_check_status(c, st, what);
+    if (c->live_blocks != 0 || c->live_bytes != 0)
+        fz_fail("%s: %ld blocks (%zu bytes) left allocated (status %d: %s)",
+                what, c->live_blocks, c->live_bytes, st, c->msg);
+}
+
+static char fz_dir[4096];
+
+static int fz_rm_one(const char *path, const struct stat *sb, int flag,
+                     struct FTW *ftw)
+{
+    (void)sb;
+    (void)flag;
+    (void)ftw;
+    remove(path);
+    return 0;
+}
+
+void fz_rmtree(const char *dir)
+{
+    nftw(dir, fz_rm_one, 16, FTW_DEPTH | FTW_PHYS);
+}
+
+static void fz_cleanup(void)
+{
+    if (fz_dir[0] != '\0') fz_rmtree(fz_dir);
+}
+
+const char *fz_scratch(void)
+{
+    const char *base;
+    char *p;
+    if (fz_dir[0] != '\0') return fz_dir;
+    base = getenv("PZ_TEST_TMP");
+    if (base == NULL || base[0] == '\0') base = getenv("TMPDIR");
+    if (base == NULL || base[0] == '\0') base = "/tmp";
+    snprintf(fz_dir, sizeof(fz_dir), "%s", base);
+    for (p = fz_dir + 1; ; p++) {            /* mkdir -p base */
+        if (*p == '/' || *p == '\0') {
+            char keep = *p;
+            *p = '\0';
+            if (mkdir(fz_dir, 0777) != 0 && errno != EEXIST)
+                fz_fail("cannot create %s: %s", fz_dir, strerror(errno));
+            *p = keep;
+            if (keep == '\0') break;
+        }
+    }
+    snprintf(fz_dir, sizeof(fz_dir), "%s/pzfuzz.XXXXXX", base);
+    if (mkdtemp(fz_dir) == NULL)
+        fz_fail("mkdtemp %s: %s", fz_dir, strerror(errno));
+    atexit(fz_cleanup);
+    return fz_dir;
+}
+
+void fz_write(const char *path, const void *buf, size_t len)
+{
+    FILE *f = fopen(path, "wb");
+    if (f == NULL) fz_fail("cannot create %s: %s", path, strerror(errno));
+    if (len > 0 && fwrite(buf, 1, len, f) != len)
+        fz_fail("cannot write %s", path);
+    if (fclose(f) != 0) fz_fail("cannot close %s", path);
+}

@@ -1,0 +1,61 @@
+/* fz_common.h: what the fuzz harnesses share (fuzz/fz_<target>.c).
+ *
+ * Each harness is one LLVMFuzzerTestOneInput(data, size) over one reader of
+ * outside input.  Besides "no crash, no sanitizer report", every harness
+ * checks the contract of the reader it drives, and calls fz_fail (abort)
+ * when it is broken, so that libFuzzer keeps the input:
+ *   - the status is PZ_OK, PZ_WARNING, PZ_ERR_INPUT or PZ_ERR_NOMEM (an
+ *     input can be wrong; it cannot make a reader report an internal
+ *     error or a numerical failure);
+ *   - an error leaves a message (one line, "function: ...") and no output;
+ *   - every block allocated through the context is freed (live_blocks 0);
+ *   - per reader: round trips (write what was read, read it back: the same
+ *     bits), the invariants of the result (CSC sorted, finite values).
+ *
+ * The same harness files build two ways (fuzz/CMakeLists.txt): as libFuzzer
+ * programs (clang, -fsanitize=fuzzer,address,undefined), and, with the
+ * entry point renamed to fz_entry_<target>, into the library that the
+ * replay driver (fuzz/fz_replay.c) and the regression test
+ * (tests/fuzz/test_replay.c) call with the normal compiler.
+ */
+#ifndef FZ_COMMON_H
+#define FZ_COMMON_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "core/ctx.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* A fresh context for one input (quiet; no log). */
+void fz_ctx_begin(pz_ctx *c);
+/* Check the status contract (see above) and that nothing is left
+ * allocated; 'what' names the call for the report.  Aborts on a breach. */
+void fz_ctx_end(pz_ctx *c, int st, const char *what);
+/* Check only the status and message of st (no leak check). */
+void fz_check_status(const pz_ctx *c, int st, const char *what);
+/* Report a broken contract on stderr and abort(). */
+void fz_fail(const char *fmt, ...)
+#ifdef __GNUC__
+    __attribute__((format(printf, 1, 2), noreturn))
+#endif
+    ;
+
+/* A private scratch folder for this process (created on first use under
+ * $PZ_TEST_TMP, else $TMPDIR, else /tmp; removed at exit).  The returned
+ * string is static. */
+const char *fz_scratch(void);
+/* Write len bytes to path (created or truncated).  Aborts on failure (the
+ * scratch folder is ours: a failure there is the harness's, not the
+ * reader's). */
+void fz_write(const char *path, const void *buf, size_t len);
+/* Remove everything below dir and dir itself (no symlinks followed). */
+void fz_rmtree(const char *dir);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* FZ_COMMON_H */
