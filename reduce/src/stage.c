@@ -56,6 +56,29 @@ static const pz_keydef rd_keys[] = {
 };
 
 static const char *const rd_sections[] = {"reduce", NULL};
+
+/* fe's stage, when the program links it (the command does): used to refuse
+ * a stale fe/ folder.  Weak, so that reduce builds and runs without fe. */
+extern const pz_stage_def fe_stage __attribute__((weak));
+
+/* PZ_ERR_INPUT when fe/ no longer matches what fe would read now (its case
+ * sections, overrides, mesh, build): reduce would reduce an old model. */
+static int rd_check_fe_fresh(pz_ctx *c, const pz_case *cs, const char *outdir)
+{
+    pz_record *rec = NULL;
+    int st, state = PZ_STAGE_FRESH;
+    char why[512] = "";
+
+    if (&fe_stage == NULL) return PZ_OK;
+    st = pz_stage_record(c, &fe_stage, cs, outdir, &rec);
+    if (st == PZ_OK)
+        st = pz_stage_freshness(c, outdir, "fe", rec, &state, why, sizeof why);
+    pz_record_free(c, &rec);
+    if (st == PZ_OK && state != PZ_STAGE_FRESH)
+        st = PZ_ERROR(c, PZ_ERR_INPUT, "%s/fe/ is stale (%s): run 'piezoshell"
+                      " fe' (or 'piezoshell run') first", outdir, why);
+    return st;
+}
 static const char *const rd_upstream[] = {"fe", NULL};
 
 /* Prefix the recorded message with a case location ("case.yaml:3:10:
@@ -313,7 +336,8 @@ int rd_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     }
 
     /* ---- fe's artifacts ---- */
-    st = pz_stage_open(c, outdir, "fe", &in);
+    st = rd_check_fe_fresh(c, cs, outdir);
+    if (st == PZ_OK) st = pz_stage_open(c, outdir, "fe", &in);
     if (st != PZ_OK) goto done;
     {
         const pz_ynode *f = pz_stage_in_data(in, "free");

@@ -25,6 +25,13 @@
 #include "reduce/stage.h"
 
 enum { N = 30 };
+
+/* A toy fe stage (reading fe's case section "damping"): the reduce stage
+ * refuses an fe/ folder whose input record no longer matches it
+ * (reduce/src/stage.c uses fe_stage when the program links one). */
+static const char *const toy_fe_sections[] = {"damping", NULL};
+const pz_stage_def fe_stage = {"fe", "toy fe", NULL, 1, toy_fe_sections,
+                               NULL, NULL, 0, NULL, NULL};
 static double w_ref[N];
 static pz_registry *reg;   /* built in its own context: lives across tests */
 static pz_ctx regc;
@@ -52,7 +59,8 @@ static void write_sparse(pz_ctx *c, pz_stage_writer *w, const char *name,
 }
 
 /* fe/ under outdir; nnames: how many output names to declare (2 is right) */
-static void make_fe(pz_ctx *c, const char *outdir, int nnames)
+static void make_fe(pz_ctx *c, const char *outdir, int nnames,
+                    const pz_case *cs)
 {
     double *K, *M, *Dd = malloc(sizeof(double) * N * N);
     pz_stage_writer *w = NULL;
@@ -89,7 +97,7 @@ static void make_fe(pz_ctx *c, const char *outdir, int nnames)
         assert_int_equal(pz_ymap_set_str(c, man, key, val), PZ_OK);
     }
     assert_int_equal(pz_ymap_set_str(c, man, "data.measurements.m1", "P1 [m]"), PZ_OK);
-    assert_int_equal(pz_record_new(c, &rec), PZ_OK);
+    assert_int_equal(pz_stage_record(c, &fe_stage, cs, outdir, &rec), PZ_OK);
     assert_int_equal(pz_stage_commit(c, &w, "chain", rec), PZ_OK);
     pz_record_free(c, &rec);
     free(K);
@@ -130,12 +138,20 @@ static void test_stage_writes_artifacts(void **state)
     int ran = 0;
     double fmax;
 
-    make_fe(c, dir, 2);
+    {
+        double *K, *M;                 /* the reference frequencies first */
+        rdt_chain(N, 1, &K, &M);
+        rdt_dense_eig(N, K, M, w_ref, NULL);
+        free(K);
+        free(M);
+    }
     fmax = sqrt(0.5 * (w_ref[2] + w_ref[3])) / RDT_2PI;        /* 3 modes */
-    snprintf(text, sizeof text, "reduce:\n  fmax: %.10g\n  damping: rayleigh\n"
-             "  truth_fmax: %.10g\n  participation_modes: 2\n", fmax,
+    snprintf(text, sizeof text, "damping: {alpha: 1}\nreduce:\n  fmax: %.10g\n"
+             "  damping: rayleigh\n  truth_fmax: %.10g\n"
+             "  participation_modes: 2\n", fmax,
              sqrt(0.5 * (w_ref[9] + w_ref[10])) / RDT_2PI);       /* 10 modes */
     cs = load_case(c, dir, text, NULL);
+    make_fe(c, dir, 2, cs);
     assert_int_equal(pz_stage_execute(c, &rd_stage, cs, dir, 1, &ran), PZ_OK);
     assert_int_equal(ran, 1);
     assert_int_equal(pz_stage_open(c, dir, "reduce", &in), PZ_OK);
@@ -173,6 +189,13 @@ static void test_stage_writes_artifacts(void **state)
     pz_mat_free(c, &fq);
     pz_stage_in_free(c, &in);
     pz_case_free(c, &cs);
+
+    /* the case's damping section (fe's) changed after fe ran: fe/ is stale */
+    cs = load_case(c, dir, "damping: {alpha: 2}\nreduce: {modes: 2}\n", NULL);
+    assert_status_msg(c, pz_stage_execute(c, &rd_stage, cs, dir, 1, NULL),
+                      PZ_ERR_INPUT, "fe/ is stale|piezoshell fe");
+    pz_ctx_clear(c);
+    pz_case_free(c, &cs);
 }
 
 static void test_stage_refusals(void **state)
@@ -183,7 +206,9 @@ static void test_stage_refusals(void **state)
     pz_case *cs;
     struct stat sb;
 
-    make_fe(c, dir, 2);
+    cs = load_case(c, dir, "reduce: {modes: 2}\n", NULL);
+    make_fe(c, dir, 2, cs);
+    pz_case_free(c, &cs);
     /* a band with no mode: the message names the case line */
     snprintf(text, sizeof text, "reduce:\n  fmax: %.10g\n",
              0.5 * sqrt(w_ref[0]) / RDT_2PI);
@@ -217,15 +242,17 @@ static void test_stage_refusals(void **state)
     pz_case_free(c, &cs);
 
     /* fe names 3 outputs for a 2-row Cy: inconsistent artifacts */
-    make_fe(c, dir, 3);
     cs = load_case(c, dir, "reduce:\n  modes: 2\n", NULL);
+    make_fe(c, dir, 3, cs);
     assert_status_msg(c, pz_stage_execute(c, &rd_stage, cs, dir, 1, NULL),
                       PZ_ERR_INPUT, "data.outputs names 3|inconsistent");
     pz_ctx_clear(c);
     pz_case_free(c, &cs);
 
     /* fe/ tampered after it was written: pz_stage_open refuses it */
-    make_fe(c, dir, 2);
+    cs = load_case(c, dir, "reduce:\n  modes: 2\n", NULL);
+    make_fe(c, dir, 2, cs);
+    pz_case_free(c, &cs);
     {
         char path[4096];
         snprintf(path, sizeof path, "%s/fe/Bu.mtx", dir);
