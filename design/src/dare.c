@@ -41,6 +41,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include <cblas.h>
 #include <lapacke.h>
 
 #include "dsn_internal.h"
@@ -58,25 +59,36 @@ void dsn_dare_opts_init(dsn_dare_opts *o)
 
 /* ---- small helpers ---------------------------------------------------- */
 
-/* 2-norm of a general matrix (largest singular value, dgesvd) */
+/* 2-norm estimate of a general matrix: power iteration on A'A (40 steps
+ * from a fixed start; a lower bound that is within a few percent on these
+ * matrices, which is all a condition estimate needs) */
 static int norm2(pz_ctx *c, const pz_mat *A, double *v)
 {
-    pz_mat *W = NULL;
-    double *s = NULL;
-    int k = A->m < A->n ? A->m : A->n, st;
+    int m = A->m, n = A->n, i, it;
+    double *x = NULL, *y = NULL, nx, est = 0.0;
     *v = 0.0;
-    if (k == 0) return PZ_OK;
-    if ((st = pz_mat_dup(c, A, &W)) != PZ_OK) return st;
-    s = (double *)pz_malloc(c, 2 * (size_t)k + 2, sizeof(double));
-    if (s == NULL) { pz_mat_free(c, &W); return PZ_ERR_NOMEM; }
-    if (LAPACKE_dgesvd(LAPACK_COL_MAJOR, 'N', 'N', A->m, A->n, W->x, A->m, s,
-                       NULL, 1, NULL, 1, s + k + 1) != 0)
-        st = PZ_ERROR(c, PZ_ERR_NUMERIC, "dgesvd failed");
-    else
-        *v = s[0];
-    pz_free(c, s);
-    pz_mat_free(c, &W);
-    return st;
+    if (m == 0 || n == 0) return PZ_OK;
+    x = (double *)pz_malloc(c, (size_t)(m + n), sizeof(double));
+    if (x == NULL) return PZ_ERR_NOMEM;
+    y = x + n;
+    for (i = 0; i < n; i++) x[i] = 1.0 + 0.01 * (double)(i % 7);
+    for (it = 0; it < 40; it++) {
+        nx = 0.0;
+        for (i = 0; i < n; i++) nx += x[i] * x[i];
+        nx = sqrt(nx);
+        if (!(nx > 0.0)) break;
+        for (i = 0; i < n; i++) x[i] /= nx;
+        cblas_dgemv(CblasColMajor, CblasNoTrans, m, n, 1.0, A->x, m, x, 1,
+                    0.0, y, 1);
+        cblas_dgemv(CblasColMajor, CblasTrans, m, n, 1.0, A->x, m, y, 1, 0.0,
+                    x, 1);
+        nx = 0.0;
+        for (i = 0; i < n; i++) nx += x[i] * x[i];
+        est = sqrt(sqrt(nx));        /* ||A'A x|| ~ sigma_max^2 */
+    }
+    *v = est;
+    pz_free(c, x);
+    return PZ_OK;
 }
 
 /* S = sum_k F^k C F'^k (solves S = F S F' + C) by doubling;
@@ -413,9 +425,9 @@ static int qz_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B,
         if (st != PZ_OK) goto done;
     }
     if ((st = pz_mat_new(c, n2, n2, &Z)) != PZ_OK) goto done;
-    if ((st = pz_mat_new(c, n2, n2, &VL)) != PZ_OK) goto done;
-    info = LAPACKE_dgges(LAPACK_COL_MAJOR, 'V', 'V', 'N', sel_none, n2, H2->x,
-                         n2, J2->x, n2, &sdim, ar, ai, be, VL->x, n2, Z->x,
+    if ((st = pz_mat_new(c, 1, 1, &VL)) != PZ_OK) goto done;   /* unused Q */
+    info = LAPACKE_dgges(LAPACK_COL_MAJOR, 'N', 'V', 'N', sel_none, n2, H2->x,
+                         n2, J2->x, n2, &sdim, ar, ai, be, VL->x, 1, Z->x,
                          n2);
     if (info != 0) {
         snprintf(why, whysz, "QZ iteration failed (dgges info %d)",
@@ -440,8 +452,8 @@ static int qz_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B,
     /* dtgsen through the LAPACK interface with our own workspace:
      * LAPACKE_dtgsen (Debian 12's liblapacke 3.11) crashes for ijob = 0 */
     {
-        lapack_int ijob = 0, wq = 1, wz = 1, nn = n2, lw = 4 * n2 + 16,
-                   liw = 1;
+        lapack_int ijob = 0, wq = 0, wz = 1, nn = n2, lw = 4 * n2 + 16,
+                   liw = 1, one = 1;
         double *work = (double *)pz_malloc(c, (size_t)lw, sizeof(double));
         lapack_int *iwork = (lapack_int *)pz_malloc(c, 2, sizeof(lapack_int));
         if (work == NULL || iwork == NULL) {
@@ -452,7 +464,7 @@ static int qz_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B,
         }
         info = 0;
         LAPACK_dtgsen(&ijob, &wq, &wz, sel, &nn, H2->x, &nn, J2->x, &nn, ar,
-                      ai, be, VL->x, &nn, Z->x, &nn, &msel, &pl, &pr, dif,
+                      ai, be, VL->x, &one, Z->x, &nn, &msel, &pl, &pr, dif,
                       work, &lw, iwork, &liw, &info);
         pz_free(c, work);
         pz_free(c, iwork);
@@ -535,8 +547,18 @@ static int sda_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B,
         if ((st = pz_mat_eye(c, n, &W)) != PZ_OK) goto done;
         if ((st = pz_mat_gemm(c, 0, 0, 1.0, Gk, Hk, 1.0, W)) != PZ_OK)
             goto done;
-        st = dsn_solve_quiet(c, W, Ak, &Y1, NULL);
-        if (st == PZ_OK) st = dsn_solve_quiet(c, W, Gk, &Y2, NULL);
+        {
+            /* one LU of W for both right-hand sides [A_k G_k] */
+            pz_mat *RHS = NULL, *Y = NULL;
+            st = pz_mat_new(c, n, 2 * n, &RHS);
+            if (st == PZ_OK) st = pz_mat_set_block(c, RHS, 0, 0, Ak);
+            if (st == PZ_OK) st = pz_mat_set_block(c, RHS, 0, n, Gk);
+            if (st == PZ_OK) st = dsn_solve_quiet(c, W, RHS, &Y, NULL);
+            if (st == PZ_OK) st = pz_mat_sub(c, Y, 0, 0, n, n, &Y1);
+            if (st == PZ_OK) st = pz_mat_sub(c, Y, 0, n, n, n, &Y2);
+            pz_mat_free(c, &RHS);
+            pz_mat_free(c, &Y);
+        }
         if (st != PZ_OK) {
             if (st == PZ_ERR_NOMEM) goto done;
             snprintf(why, whysz, "I + G H singular at iteration %d", it);
@@ -614,11 +636,12 @@ static void cand_free(pz_ctx *c, cand *x)
     pz_mat_free(c, &x->K);
 }
 
-/* residual, symmetry, eigenvalues, closed-loop radius of x->P; x->ok = 1
- * when it passes (stabilizing, PSD, residual <= maxres) */
+/* residual, symmetry, eigenvalues and (want_rho) closed-loop radius of
+ * x->P; x->ok = 1 when it passes (stabilizing when the radius was
+ * computed, PSD, residual <= maxres) */
 static int cand_check(pz_ctx *c, const pz_mat *A, const pz_mat *B,
                       const pz_mat *Q, const pz_mat *R, double maxres,
-                      cand *x)
+                      int want_rho, cand *x)
 {
     int n = A->n, st;
     double *w = NULL, pmax;
@@ -638,10 +661,13 @@ static int cand_check(pz_ctx *c, const pz_mat *A, const pz_mat *B,
     if ((st = dsn_dare_residual(c, A, B, Q, R, x->P, &x->residual)) != PZ_OK)
         goto done;
     if ((st = dsn_dare_gain(c, A, B, R, x->P, &x->K)) != PZ_OK) goto done;
-    if ((st = pz_mat_dup(c, A, &Acl)) != PZ_OK) goto done;
-    if ((st = pz_mat_gemm(c, 0, 0, -1.0, B, x->K, 1.0, Acl)) != PZ_OK)
-        goto done;
-    if ((st = dsn_spectral_radius(c, Acl, &x->rho)) != PZ_OK) goto done;
+    x->rho = -1.0;                   /* not computed (dgeev is the costly part) */
+    if (want_rho) {
+        if ((st = pz_mat_dup(c, A, &Acl)) != PZ_OK) goto done;
+        if ((st = pz_mat_gemm(c, 0, 0, -1.0, B, x->K, 1.0, Acl)) != PZ_OK)
+            goto done;
+        if ((st = dsn_spectral_radius(c, Acl, &x->rho)) != PZ_OK) goto done;
+    }
     pmax = fabs(x->max_eig) > fabs(x->min_eig) ? fabs(x->max_eig)
                                                : fabs(x->min_eig);
     if (!(x->rho < 1.0))
@@ -804,11 +830,9 @@ int dsn_dare_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B,
         if (st == PZ_ERR_NOMEM || st == PZ_ERR_INTERNAL) goto done;
         st = PZ_OK;
         if (cq.P != NULL
-            && (st = cand_check(c, A, B, Q, R, o.max_residual, &cq)) != PZ_OK)
+            && (st = cand_check(c, A, B, Q, R, o.max_residual,
+                                o.method == DSN_DARE_QZ, &cq)) != PZ_OK)
             goto done;
-        inf.qz_residual = cq.P != NULL ? cq.residual : HUGE_VAL;
-        snprintf(inf.qz_failure, sizeof(inf.qz_failure), "%s",
-                 cq.ok ? "" : cq.why);
     }
     if (run_sda) {
         st = sda_solve(c, A, B, Q, R, o.sda_maxit, &cs.P, &iters, cs.why,
@@ -816,25 +840,51 @@ int dsn_dare_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B,
         if (st == PZ_ERR_NOMEM || st == PZ_ERR_INTERNAL) goto done;
         st = PZ_OK;
         if (cs.P != NULL
-            && (st = cand_check(c, A, B, Q, R, o.max_residual, &cs)) != PZ_OK)
+            && (st = cand_check(c, A, B, Q, R, o.max_residual,
+                                o.method == DSN_DARE_SDA, &cs)) != PZ_OK)
             goto done;
-        inf.sda_residual = cs.P != NULL ? cs.residual : HUGE_VAL;
         inf.sda_iterations = iters;
-        snprintf(inf.sda_failure, sizeof(inf.sda_failure), "%s",
-                 cs.ok ? "" : cs.why);
     }
     /* choose: the preferred solver's checked solution, unless it failed or
-     * the other one's residual is more than ten times smaller */
+     * the other one's residual is more than ten times smaller (and the
+     * preferred one's above 1e-13); the other one's closed-loop radius is
+     * computed only when it is taken */
     {
         cand *pref = o.method == DSN_DARE_QZ ? &cq : &cs;
         cand *alt = o.method == DSN_DARE_QZ ? &cs : &cq;
-        if (pref->ok && (!alt->ok || alt->residual * 10.0 >= pref->residual
-                         || pref->residual <= 1e-13)) {
-            best = pref; other = alt;
-        } else if (alt->ok) {
+        int take_alt = alt->ok && (!pref->ok
+                                   || (alt->residual * 10.0 < pref->residual
+                                       && pref->residual > 1e-13));
+        if (take_alt && alt->rho < 0.0) {
+            pz_mat *Acl = NULL;
+            if ((st = pz_mat_dup(c, A, &Acl)) != PZ_OK) goto done;
+            st = pz_mat_gemm(c, 0, 0, -1.0, B, alt->K, 1.0, Acl);
+            if (st == PZ_OK) st = dsn_spectral_radius(c, Acl, &alt->rho);
+            pz_mat_free(c, &Acl);
+            if (st != PZ_OK) goto done;
+            if (!(alt->rho < 1.0)) {
+                alt->ok = 0;
+                take_alt = 0;
+                snprintf(alt->why, sizeof(alt->why), "not stabilizing: "
+                         "spectral radius of A - BK = %.17g", alt->rho);
+            }
+        }
+        if (take_alt) {
             best = alt; other = pref;
             inf.fallback = pref->ok ? 2 : 1;
+        } else if (pref->ok) {
+            best = pref; other = alt;
         }
+    }
+    if (run_qz) {
+        inf.qz_residual = cq.P != NULL ? cq.residual : HUGE_VAL;
+        snprintf(inf.qz_failure, sizeof(inf.qz_failure), "%s",
+                 cq.ok ? "" : cq.why);
+    }
+    if (run_sda) {
+        inf.sda_residual = cs.P != NULL ? cs.residual : HUGE_VAL;
+        snprintf(inf.sda_failure, sizeof(inf.sda_failure), "%s",
+                 cs.ok ? "" : cs.why);
     }
     if (best == NULL) {
         double rho = cq.P ? cq.rho : (cs.P ? cs.rho : -1.0);
@@ -853,7 +903,7 @@ int dsn_dare_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B,
     inf.cond_P = best->min_eig > 0.0 ? best->max_eig / best->min_eig
                                      : HUGE_VAL;
     inf.spectral_radius = best->rho;
-    if (other->K != NULL && other->rho < 1.0) {
+    if (other->K != NULL && pz_mat_all_finite(other->K)) {
         pz_mat *D = NULL;
         if ((st = dsn_mat_add(c, best->K, -1.0, other->K, &D)) != PZ_OK)
             goto done;
