@@ -67,8 +67,8 @@ typedef struct dsn_dare_info {
     double qz_residual;     /* residual of each solver (-1: did not run,    */
     double sda_residual;    /*  inf: failed)                                */
     double crosscheck_diff; /* ||K_qz - K_sda||_F / ||K||_F (-1: none)      */
-    char qz_failure[160];   /* why QZ failed ("" when it did not)           */
-    char sda_failure[160];
+    char qz_failure[200];   /* why QZ failed ("" when it did not)           */
+    char sda_failure[200];
 } dsn_dare_info;
 
 /* Solve the DARE for A (n x n), B (n x m), Q (n x n, symmetric PSD), R
