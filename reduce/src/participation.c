@@ -96,7 +96,8 @@ static int rd_put_table(pz_ctx *c, pz_ynode *root, const char *section,
     if (st != PZ_OK) goto done;
     items = pz_ynode_at(root, section);
     if (items == NULL) {
-        st = pz_ymap_set_at(c, root, section, pz_ynode_new_map(c));
+        pz_ynode *m = pz_ynode_new_map(c);
+        st = m ? pz_ymap_set_at(c, root, section, m) : PZ_ERR_NOMEM;
         if (st != PZ_OK) goto done;
         items = pz_ynode_at(root, section);
     }
@@ -117,7 +118,7 @@ int rd_participation_yaml(pz_ctx *c, const rd_modes *md, int P,
                           const char *const *sens_names, pz_ynode **out)
 {
     int st = PZ_OK;
-    pz_ynode *root = NULL, *seq;
+    pz_ynode *root = NULL, *seq = NULL;
     double nums[64];
 
     *out = NULL;
@@ -134,8 +135,10 @@ int rd_participation_yaml(pz_ctx *c, const rd_modes *md, int P,
                              " max_q |c_q phi_i| (per mode over the table),"
                              " score = mean over the modes; *_abs unnormalized"
                              " (phi mass-normalized); see docs/reduce.md");
-    seq = pz_ynode_new_seq(c);
-    if (st == PZ_OK) st = seq ? pz_ymap_set(c, root, "modes", seq) : PZ_ERR_NOMEM;
+    if (st == PZ_OK) {
+        seq = pz_ynode_new_seq(c);
+        st = seq ? pz_ymap_set(c, root, "modes", seq) : PZ_ERR_NOMEM;
+    }
     for (int i = 0; i < P && st == PZ_OK; i++)
         st = pz_yseq_push(c, seq, pz_ynode_new_int(c, md->number[i]));
     for (int i = 0; i < P; i++) nums[i] = md->freq_hz[i];

@@ -88,10 +88,44 @@ static void test_table_by_hand(void **state)
     rd_modes_free(c, &md);
 }
 
+typedef struct alloc_p {
+    rd_modes *md;
+    pz_mat *X, *Y;
+} alloc_p;
+
+static int alloc_p_run(pz_ctx *c, void *data)
+{
+    alloc_p *a = data;
+    const char *pn[] = {"A1_1", "A1_2"}, *sn[] = {"S1"};
+    pz_ynode *root = NULL;
+    int st = rd_participation_yaml(c, a->md, 2, a->X, NULL, pn, a->X, pn, a->Y,
+                                   sn, &root);
+    pz_ynode_free(c, root);
+    return st;
+}
+
+/* every allocation fails once in turn: an error, no leak */
+static void test_alloc_failures(void **state)
+{
+    pz_ctx *c = *state;
+    alloc_p a;
+    a.md = two_dof(c);
+    assert_int_equal(pz_mat_eye(c, 2, &a.X), PZ_OK);
+    assert_int_equal(pz_mat_new(c, 1, 2, &a.Y), PZ_OK);
+    PZ_AT(a.Y, 0, 1) = 1.0;
+    assert_true(pz_test_alloc_loop(alloc_p_run, &a) > 10);
+    pz_suitesparse_install(c);
+    pz_mat_free(c, &a.X);
+    pz_mat_free(c, &a.Y);
+    rd_modes_free(c, &a.md);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_table_by_hand, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_alloc_failures, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -333,6 +333,50 @@ static void test_frf_static_correction(void **state)
     free(Kd); free(Md); free(Dd); free(w);
 }
 
+/* Every allocation of rd_ss_build with the static correction (and its
+ * CHOLMOD factorization) fails once in turn: an error, no leak. */
+typedef struct alloc_ss {
+    pz_sparse *K, *M;
+    rd_modes *md;
+    pz_mat *Bu, *Ew, *Cy;
+} alloc_ss;
+
+static int alloc_ss_run(pz_ctx *c, void *data)
+{
+    alloc_ss *a = data;
+    rd_ss_opts o;
+    rd_ss *ss = NULL;
+    int st;
+    rd_ss_opts_init(&o);
+    o.static_correction = 1;
+    st = rd_ss_build(c, a->K, a->M, a->md, a->Bu, a->Ew, a->Cy, NULL, &o, &ss);
+    rd_ss_free(c, &ss);
+    return st;
+}
+
+static void test_alloc_failures(void **state)
+{
+    pz_ctx *c = *state;
+    const double K2[] = {200, -100, -100, 200}, M2[] = {2, 0, 0, 2};
+    const double lam[] = {50, 150}, phi[] = {0.5, 0.5, 0.5, -0.5};
+    const double bu[] = {1, 0}, ew[] = {0, 1}, cy[] = {0, 1};
+    alloc_ss a;
+    a.K = rdt_sparse(c, 2, K2);
+    a.M = rdt_sparse(c, 2, M2);
+    a.md = modes_by_hand(c, 2, 1, lam, phi, -1.0);
+    a.Bu = mat(c, 2, 1, bu);
+    a.Ew = mat(c, 2, 1, ew);
+    a.Cy = mat(c, 1, 2, cy);
+    assert_true(pz_test_alloc_loop(alloc_ss_run, &a) > 10);
+    pz_suitesparse_install(c);
+    rd_modes_free(c, &a.md);
+    rdt_sparse_free(c, &a.K);
+    rdt_sparse_free(c, &a.M);
+    pz_mat_free(c, &a.Bu);
+    pz_mat_free(c, &a.Ew);
+    pz_mat_free(c, &a.Cy);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -341,6 +385,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_bad_inputs,
                                         pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_frf_static_correction,
+                                        pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_alloc_failures,
                                         pz_test_ctx_setup, pz_test_ctx_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
