@@ -373,6 +373,9 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         R->t_lanczos += rd_now() - t;
         R->nops += nops;
         R->nruns++;
+        pz_log(c, 2, "reduce: Lanczos run %d: %d of %d pairs, %ld solves,"
+               " %.2f s (factor %.2f s, %.3g entries)", R->nruns, nconv, nev,
+               nops, rd_now() - t, R->t_factor, R->factor_nnz);
         if (st != PZ_OK) goto done;
         if (nconv < nev) {
             st = PZ_ERROR(c, PZ_ERR_NUMERIC, "Lanczos converged %d of %d"
@@ -427,6 +430,8 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
             if (st != PZ_OK) goto done;
         }
         below = rd_below(lam, nf, count_shift);
+        pz_log(c, 2, "reduce: inertia count %ld below %.6g Hz, Lanczos found"
+               " %d", cnt, sqrt(fabs(count_shift)) / (2.0 * M_PI), below);
         if (cnt == below) break;
         if (cnt < below) {
             st = PZ_ERROR(c, PZ_ERR_NUMERIC, "Lanczos found %d eigenvalues below"
