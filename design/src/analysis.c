@@ -240,6 +240,47 @@ static int margins(pz_ctx *c, dsn_analysis *a, loopctx *x, const double *f,
         }
         memcpy(lp, lk, sizeof(double complex) * (size_t)nu);
     }
+    /* refine each disk-margin minimum between the neighbouring grid points
+     * (golden section on max |1/(1 + l) - 1/2|) */
+    for (i = 0; i < nu; i++) {
+        dsn_margin *m = &a->margin[i];
+        int kk;
+        double lo = m->f_disk, hi = m->f_disk, x1, x2, g1, g2;
+        const double gr = 0.5 * (sqrt(5.0) - 1.0);
+        for (kk = 0; kk < nf; kk++)
+            if (f[kk] == m->f_disk) {
+                lo = f[kk > 0 ? kk - 1 : 0];
+                hi = f[kk + 1 < nf ? kk + 1 : nf - 1];
+            }
+        x1 = hi - gr * (hi - lo);
+        x2 = lo + gr * (hi - lo);
+        if ((st = loop_eval(c, x, x1, lb, NULL)) != PZ_OK) goto done;
+        g1 = cabs(1.0 / (1.0 + lb[i]) - 0.5);
+        if ((st = loop_eval(c, x, x2, lb, NULL)) != PZ_OK) goto done;
+        g2 = cabs(1.0 / (1.0 + lb[i]) - 0.5);
+        for (kk = 0; kk < 80 && hi - lo > 1e-13 * hi; kk++) {
+            if (g1 > g2) {
+                hi = x2; x2 = x1; g2 = g1;
+                x1 = hi - gr * (hi - lo);
+                if ((st = loop_eval(c, x, x1, lb, NULL)) != PZ_OK) goto done;
+                g1 = cabs(1.0 / (1.0 + lb[i]) - 0.5);
+            } else {
+                lo = x1; x1 = x2; g1 = g2;
+                x2 = lo + gr * (hi - lo);
+                if ((st = loop_eval(c, x, x2, lb, NULL)) != PZ_OK) goto done;
+                g2 = cabs(1.0 / (1.0 + lb[i]) - 0.5);
+            }
+        }
+        if (g1 > 0.0 && 1.0 / g1 < m->disk_alpha) {
+            m->disk_alpha = 1.0 / g1;
+            m->f_disk = x1;
+        }
+    }
+    /* |S_ii - 1/2| <= sigma_max(S - I/2): the full-block margin is at most
+     * each refined loop-at-a-time one */
+    for (i = 0; i < nu; i++)
+        if (a->margin[i].disk_alpha < a->mimo_disk_alpha)
+            a->mimo_disk_alpha = a->margin[i].disk_alpha;
     for (i = 0; i < nu; i++) {
         dsn_margin *m = &a->margin[i];
         double al = m->disk_alpha;

@@ -140,6 +140,39 @@ static void test_rotation_vs_scipy(void **state)
     synth_free(c, &s);
 }
 
+static void test_margins(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    synth s;
+    dsn_options o;
+    dsn_design *d = NULL;
+    const dsn_margin *m;
+    synth_load(c, &s);
+    opts_paper(&o);
+    assert_int_equal(dsn_design_run(c, &s.m, &o, &d), PZ_OK);
+    m = &d->an->margin[0];
+    print_message("margins: disk %.12g at %.9g Hz, pm %.9g deg at %.9g Hz, "
+                  "gm up %.9g dB at %.9g Hz, down %.9g dB, mimo %.9g\n",
+                  m->disk_alpha, m->f_disk, m->pm_deg, m->f_pm, m->gm_up_db,
+                  m->f_gm_up, m->gm_low_db, d->an->mimo_disk_alpha);
+    /* independent values: tests/data/design/margins.py (numpy on the scipy
+     * design of tests/data/synthetic/design, 2e5-point grid refined):
+     * disk_alpha 1.16270007388 at 10.1416781 Hz, phase margin 61.6288254
+     * deg at 10.2859982 Hz, gain margin up 20.3514074 dB at 18.3258314 Hz,
+     * no downward gain margin */
+    assert_close(m->disk_alpha, 1.16270007388, 1e-6, 0);
+    assert_close(m->f_disk, 10.1416781, 1e-5, 0);
+    assert_close(m->pm_deg, 61.6288254, 0, 1e-5);
+    assert_close(m->f_pm, 10.2859982, 1e-7, 0);
+    assert_close(m->gm_up_db, 20.3514074, 0, 1e-5);
+    assert_close(m->f_gm_up, 18.3258314, 1e-7, 0);
+    assert_true(isinf(m->gm_low_db));
+    /* SISO: the full-block disk margin is the loop-at-a-time one */
+    assert_close(d->an->mimo_disk_alpha, m->disk_alpha, 1e-6, 0);
+    dsn_design_free(c, &d);
+    synth_free(c, &s);
+}
+
 static void test_companion_vs_scipy(void **state)
 {
     pz_ctx *c = (pz_ctx *)*state;
@@ -476,6 +509,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_rotation_vs_scipy,
                                         pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_margins, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_companion_vs_scipy,
                                         pz_test_ctx_setup,
