@@ -25,6 +25,7 @@ add_library(pz_codegen
   src/impl.c
   src/emit.c
   src/load.c
+  src/stage.c
   ${CG_TPL_C})
 add_library(piezoshell::codegen ALIAS pz_codegen)
 target_include_directories(pz_codegen
@@ -35,3 +36,4 @@ target_compile_definitions(pz_codegen PRIVATE _GNU_SOURCE
 target_link_libraries(pz_codegen
   PUBLIC pz_core
   PRIVATE LAPACKE::LAPACKE pz_warnings m)
+set_target_properties(pz_codegen PROPERTIES PZ_PROVIDES_STAGE TRUE)
