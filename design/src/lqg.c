@@ -112,14 +112,22 @@ int dsn_kalman_steady(pz_ctx *c, const pz_mat *Phi, const pz_mat *C,
         return PZ_ERROR(c, PZ_ERR_INPUT, "design.Qw is not a finite "
                         "symmetric matrix");
     {
-        double w[64];
-        int k;
-        if (Qw->n <= 64 && dsn_sym_eigvals(c, Qw, w) == PZ_OK)
-            for (k = 0; k < Qw->n; k++)
-                if (w[k] < -1e-12 * fabs(w[Qw->n - 1]))
-                    return PZ_ERROR(c, PZ_ERR_INPUT, "design.Qw is not "
-                                    "positive semi-definite (eigenvalue "
-                                    "%.3g)", w[k]);
+        double *w = (double *)pz_malloc(c, (size_t)Qw->n + 1, sizeof(double));
+        int k, bad = -1;
+        if (w == NULL) return PZ_ERR_NOMEM;
+        if ((st = dsn_sym_eigvals(c, Qw, w)) != PZ_OK) {
+            pz_free(c, w);
+            return st;
+        }
+        for (k = 0; k < Qw->n; k++)
+            if (w[k] < -1e-12 * fabs(w[Qw->n - 1])) bad = k;
+        if (bad >= 0) {
+            st = PZ_ERROR(c, PZ_ERR_INPUT, "design.Qw is not positive "
+                          "semi-definite (eigenvalue %.3g)", w[bad]);
+            pz_free(c, w);
+            return st;
+        }
+        pz_free(c, w);
     }
     if ((st = pz_mat_transpose(c, Phi, &PhiT)) != PZ_OK) goto done;
     if ((st = pz_mat_transpose(c, C, &Ct)) != PZ_OK) goto done;

@@ -450,6 +450,30 @@ static void test_bad_inputs(void **state)
         synth_free(c, &s);
         synth_load(c, &s);
     }
+    /* an undamped plant mode (23.333 Hz, zeta = 0, |z| = 1) that the
+     * sensor does not see: undetectable; that the actuator does not reach:
+     * unstabilizable (tones 9.573 and 31.439 Hz only) */
+    {
+        static const double two[2] = {9.573, 31.439};
+        int j;
+        PZ_AT(s.A, 4, 4) = 0.0;                 /* -2 zeta w of mode 2 */
+        for (j = 0; j < s.C->m; j++) PZ_AT(s.C, j, 1) = 0.0;
+        opts_paper(&o);
+        o.freq_hz = two;
+        o.ntones = 2;
+        assert_status_msg(c, dsn_design_run(c, &s.m, &o, &d), PZ_ERR_INPUT,
+                          "design.sensors [S2L]|23.33|not detectable");
+        pz_ctx_clear(c);
+        synth_free(c, &s);
+        synth_load(c, &s);
+        PZ_AT(s.A, 4, 4) = 0.0;
+        for (j = 0; j < s.B->n; j++) PZ_AT(s.B, 4, j) = 0.0;
+        assert_status_msg(c, dsn_design_run(c, &s.m, &o, &d), PZ_ERR_INPUT,
+                          "design.actuators [A2R]|23.33|not stabilizable");
+        pz_ctx_clear(c);
+        synth_free(c, &s);
+        synth_load(c, &s);
+    }
     /* feedthrough D between the chosen channels */
     PZ_AT(s.D, 1, 4) = 1e-6;
     opts_paper(&o);
@@ -504,6 +528,34 @@ static void test_sample_rates(void **state)
     synth_free(c, &s);
 }
 
+static int design_alloc(pz_ctx *c, void *data)
+{
+    static const double f1[1] = {9.573};
+    synth *sy = (synth *)data;
+    dsn_options o;
+    dsn_design *d = NULL;
+    int st;
+    opts_paper(&o);
+    o.freq_hz = f1;
+    o.ntones = 1;
+    o.analysis = 0;
+    st = dsn_design_run(c, &sy->m, &o, &d);
+    dsn_design_free(c, &d);
+    return st;
+}
+
+static void test_alloc_failures(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    synth s;
+    long n;
+    synth_load(c, &s);
+    n = pz_test_alloc_loop(design_alloc, &s);
+    print_message("design: %ld allocations\n", n);
+    assert_true(n > 100);
+    synth_free(c, &s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -526,6 +578,9 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_bad_inputs, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_sample_rates, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_alloc_failures,
+                                        pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
