@@ -26,6 +26,13 @@ target_link_libraries(pz_runtime_host
 # The command links the sim stage (const pz_stage_def rt_sim_stage).
 set_target_properties(pz_runtime_host PROPERTIES PZ_PROVIDES_STAGE TRUE)
 
+# runtime/targets/linux: the real-time harness (clock_nanosleep pacing,
+# jitter histogram, the plant in a separate process over a socket pair).
+add_library(pz_runtime_linux targets/linux/rt_linux.c)
+target_include_directories(pz_runtime_linux PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/targets/linux)
+target_compile_definitions(pz_runtime_linux PRIVATE _GNU_SOURCE)
+target_link_libraries(pz_runtime_linux PUBLIC pz_runtime_host PRIVATE pz_warnings m)
+
 # bench/sim: a simulated minute of the generated order-12 controller with the
 # 20-mode truth model (not a test: run build/bin/bench_sim).
 if(TARGET pz_codegen)
