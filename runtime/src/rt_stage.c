@@ -696,6 +696,15 @@ static int rt_write_metrics(pz_ctx *c, pz_stage_writer *w,
         st = rt_set_block(c, r, key, mt->m_before[i], mt->m_after[i],
                           mt->m_ratio[i]);
     }
+    {   /* all measurement points together: sqrt(sum after^2 / sum before^2) */
+        double sb = 0.0, sa = 0.0;
+        for (i = 0; i < mt->nm; i++) {
+            sb += mt->m_before[i] * mt->m_before[i];
+            sa += mt->m_after[i] * mt->m_after[i];
+        }
+        if (mt->nm > 0 && sb > 0.0)
+            S(pz_ymap_set_real(c, r, "measurement_ratio", sqrt(sa / sb)));
+    }
     S(pz_ymap_set_str(c, r, "control.channel", uname));
     S(pz_ymap_set_real(c, r, "control.rms", mt->u_rms));
     S(pz_ymap_set_real(c, r, "control.peak", mt->u_peak));

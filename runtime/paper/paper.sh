@@ -1,0 +1,138 @@
+#!/bin/sh
+# paper.sh: the paper's experiments (issue 7, item 4) in one command.
+#
+#   runtime/paper/paper.sh PIEZOSHELL [CASE.yaml] [OUT]
+#
+# Four runs of design -> codegen -> sim, each in OUT/<experiment>/, from
+# one shared model (fe + reduce of CASE, or, without a CASE, the synthetic
+# stand-in tests/data/synthetic/reduce with runtime/paper/synthetic.yaml):
+#   e1  f1 sine,     f1 design,    A2R-S2L     (paper Fig. 5)
+#   e2  three sines, f1 design,    A2R-S2L     (Fig. 6)
+#   e3  three sines, f1-f3 design, A2R-S2L     (Fig. 7, and Fig. 9)
+#   e4  three sines, f1-f3 design, A2R-S1R     (Fig. 8)
+# and OUT/report.md: our metrics (fixed in issue 7: RMS over the 2 s
+# before switch-on vs [1, 3) s after it) beside the paper's numbers, with
+# the plots.  The metric is not tuned to fit; where the ordering differs
+# the report says so.  Exit status: 0, or that of the failing command.
+set -eu
+PZ=${1:?usage: paper.sh PIEZOSHELL [CASE.yaml] [OUT]}
+CASE=${2:-}
+OUT=${3:-out/paper}
+HERE=$(cd "$(dirname "$0")" && pwd)
+SRC=$(cd "$HERE/../.." && pwd)
+F1=9.573; F2=23.333; F3=31.439
+mkdir -p "$OUT"
+OUT=$(cd "$OUT" && pwd)
+
+if [ -n "$CASE" ]; then
+    MODEL="case $CASE"
+    "$PZ" fe "$CASE" -o "$OUT/base"
+    "$PZ" reduce "$CASE" -o "$OUT/base"
+else
+    CASE="$HERE/synthetic.yaml"
+    MODEL="synthetic stand-in (tests/data/synthetic: 3 modes, 20-mode truth)"
+    rm -rf "$OUT/base"
+    mkdir -p "$OUT/base"
+    cp -r "$SRC/tests/data/synthetic/reduce" "$OUT/base/reduce"
+fi
+
+SINE1="[{sine: $F1, amplitude: 1.0}]"
+SINE3="[{sine: $F1, amplitude: 1.0}, {sine: $F2, amplitude: 1.0}, {sine: $F3, amplitude: 1.0}]"
+
+run() {   # name frequencies sensor excitation
+    d="$OUT/$1"
+    rm -rf "$d"
+    mkdir -p "$d"
+    for s in fe reduce; do
+        [ -d "$OUT/base/$s" ] && cp -r "$OUT/base/$s" "$d/$s"
+    done
+    for s in design codegen sim; do
+        "$PZ" -q "$s" "$CASE" -o "$d" --set "design.frequencies=$2" \
+            --set "design.sensors=[$3]" --set "sim.excitation=$4"
+    done
+}
+
+run e1 "[$F1]" S2L "$SINE1"
+run e2 "[$F1]" S2L "$SINE3"
+run e3 "[$F1, $F2, $F3]" S2L "$SINE3"
+run e4 "[$F1, $F2, $F3]" S1R "$SINE3"
+
+# value of a top-level key, or of key under a top-level section
+val() {   # file key [section]
+    awk -v k="$2" -v s="${3:-}" '
+        /^[^ #]/ { sec = $1; sub(":", "", sec) }
+        s == "" && $1 == k ":" { print $2; exit }
+        s != "" && sec == s && $1 == k ":" { print $2; exit }' "$1"
+}
+pct() { awk -v x="$1" 'BEGIN { printf "%.1f %%", 100 * x }'; }
+
+R="$OUT/report.md"
+{
+    echo "# The paper's experiments"
+    echo
+    echo "Model: $MODEL.  Made by \`runtime/paper/paper.sh\`; every number"
+    echo "below is read from \`<experiment>/sim/metrics.yaml\`.  Metrics fixed in"
+    echo "issue 7 before any result: RMS over the 2 s before switch-on against"
+    echo "RMS over [1, 3) s after it (\`amplitude_ratio\` at the feedback sensor;"
+    echo "\`measurement_ratio\` over all measurement points together)."
+    echo
+    echo "| exp. | excitation | design tones | pair | feedback sensor ratio | measurement points ratio | P1 / P2 / P3 | control RMS / peak [V] | spectral radius | paper |"
+    echo "|---|---|---|---|---|---|---|---|---|---|"
+    for e in e1 e2 e3 e4; do
+        m="$OUT/$e/sim/metrics.yaml"
+        case $e in
+            e1) ex="f1"; tones="f1"; pair="A2R-S2L"; paper="Fig. 5: visibly reduced" ;;
+            e2) ex="f1+f2+f3"; tones="f1"; pair="A2R-S2L"; paper="Fig. 6: worse than Fig. 7" ;;
+            e3) ex="f1+f2+f3"; tones="f1-f3"; pair="A2R-S2L"; paper="Fig. 7/9: about 7 %" ;;
+            e4) ex="f1+f2+f3"; tones="f1-f3"; pair="A2R-S1R"; paper="Fig. 8: about 60 %" ;;
+        esac
+        p1=$(awk '/^measurements:/{m=1} m && /ratio:/{print $2}' "$m" | head -3 | \
+             awk '{ printf "%s%.1f %%", (NR>1?" / ":""), 100*$1 }')
+        echo "| $e | $ex | $tones | $pair | $(pct "$(val "$m" amplitude_ratio)") |" \
+             "$(pct "$(val "$m" measurement_ratio)") | $p1 |" \
+             "$(val "$m" rms control | awk '{printf "%.2f", $1}') / $(val "$m" peak control | awk '{printf "%.1f", $1}') |" \
+             "$(val "$m" spectral_radius | awk '{printf "%.6f", $1}') | $paper |"
+    done
+    echo
+    r2=$(val "$OUT/e2/sim/metrics.yaml" measurement_ratio)
+    r3=$(val "$OUT/e3/sim/metrics.yaml" measurement_ratio)
+    r4=$(val "$OUT/e4/sim/metrics.yaml" measurement_ratio)
+    echo "## Comparisons"
+    echo
+    if awk -v a="$r3" -v b="$r2" 'BEGIN { exit !(a < b) }'; then
+        echo "- Three sines: the f1-f3 design (e3, $(pct "$r3") at the measurement points)"
+        echo "  beats the f1 design (e2, $(pct "$r2")), as in the paper."
+    else
+        echo "- Three sines: the f1-f3 design (e3, $(pct "$r3")) does NOT beat the f1"
+        echo "  design (e2, $(pct "$r2")) at the measurement points: the paper's ordering"
+        echo "  does not hold here (see the plots)."
+    fi
+    if awk -v a="$r3" -v b="$r4" 'BEGIN { exit !(a < b) }'; then
+        echo "- Pairs: A2R-S2L (e3, $(pct "$r3")) beats A2R-S1R (e4, $(pct "$r4")) at the"
+        echo "  measurement points, the paper's ordering (7 % against 60 %)."
+    else
+        echo "- Pairs: A2R-S2L (e3, $(pct "$r3")) does NOT beat A2R-S1R (e4, $(pct "$r4"))"
+        echo "  at the measurement points: the paper's ordering does not hold here."
+    fi
+    echo "- The feedback-sensor ratios of e3 and e4 are at different sensors and are"
+    echo "  not comparable with each other; the measurement points decide."
+    echo "- An internal model removes its tones from its feedback sensor completely"
+    echo "  in steady state: the [1, 3) s window measures how fast the vibration falls"
+    echo "  (the slowest closed-loop mode), and the measurement points show what the"
+    echo "  feedback sensor does not."
+    if [ "$MODEL" != "${MODEL#synthetic}" ]; then
+        echo "- Synthetic stand-in: S1R sits near a nodal line of mode 2 (4 V per unit"
+        echo "  modal displacement against 110 V for S2L; |Bz Cz| of the pairs 4.4, 0.14,"
+        echo "  2.1 against 6.0, 3.85, 3.9 for modes 1..3; tests/data/synthetic/README.md),"
+        echo "  so A2R-S1R observes f2 about 28 times worse: the participation numbers"
+        echo "  that explain the pair comparison.  The funnel's own layout may differ."
+    fi
+    echo
+    echo "## Plots"
+    echo
+    for e in e1 e2 e3 e4; do
+        echo "- $e: [sensor]($e/sim/sensor.png), [control]($e/sim/control.png),"
+        echo "  [measurement points]($e/sim/measurements.png), [spectra]($e/sim/spectrum.png)"
+    done
+} > "$R"
+echo "paper: $R"
