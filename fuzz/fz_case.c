@@ -206,6 +206,7 @@ done:
     pz_ctx_clear(&c);
     pz_case_free(&c, &cs);
     pz_registry_free(&c, &reg);
+    fz_check_peak(&c, size, 512, "pz_case");
     fz_ctx_end(&c, PZ_OK, "pz_case");
     return 0;
 }

@@ -11,14 +11,44 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+/* FZ_KNOWN="words|other words": breaches whose report contains one of
+ * these are known bugs, reported once on stderr and not aborted on, so
+ * that a fuzzing session can get past a bug already filed (its
+ * reproducer is in fuzz/regressions/, where the test still fails). */
+static int fz_known(const char *report)
+{
+    const char *k = getenv("FZ_KNOWN"), *bar;
+    if (k == NULL) return 0;
+    while (*k != '\0') {
+        char word[256];
+        size_t n;
+        bar = strchr(k, '|');
+        n = bar ? (size_t)(bar - k) : strlen(k);
+        if (n > 0 && n < sizeof(word)) {
+            memcpy(word, k, n);
+            word[n] = '\0';
+            if (strstr(report, word) != NULL) return 1;
+        }
+        if (bar == NULL) break;
+        k = bar + 1;
+    }
+    return 0;
+}
+
 void fz_fail(const char *fmt, ...)
 {
+    static int said;
+    char report[4096];
     va_list ap;
-    fprintf(stderr, "fuzz: contract broken: ");
     va_start(ap, fmt);
-    vfprintf(stderr, fmt, ap);
+    vsnprintf(report, sizeof(report), fmt, ap);
     va_end(ap);
-    fprintf(stderr, "\n");
+    if (fz_known(report)) {
+        if (!said++) fprintf(stderr, "fuzz: known bug (FZ_KNOWN): %s\n",
+                             report);
+        return;
+    }
+    fprintf(stderr, "fuzz: contract broken: %s\n", report);
     abort();
 }
 
@@ -43,8 +73,11 @@ void fz_check_status(const pz_ctx *c, int st, const char *what)
     if (fz_verbose())
         fprintf(stderr, "  %s: status %d%s%s\n", what, st,
                 st < 0 ? ": " : "", st < 0 ? c->msg : "");
-    if (st != PZ_OK && st != PZ_WARNING && st != PZ_ERR_INPUT &&
-        st != PZ_ERR_NOMEM)
+    if (st == PZ_ERR_NOMEM)
+        fz_fail("%s: out of memory on a small input (does the reader "
+                "allocate what a count in the file asks for before reading "
+                "the data?): %s", what, c->msg);
+    if (st != PZ_OK && st != PZ_WARNING && st != PZ_ERR_INPUT)
         fz_fail("%s: status %d (message: %s)", what, st, c->msg);
     if (st < 0) {
         if (c->msg[0] == '\0')
@@ -55,6 +88,19 @@ void fz_check_status(const pz_ctx *c, int st, const char *what)
             fz_fail("%s: returned %d but the context holds %d (%s)", what,
                     st, c->status, c->msg);
     }
+}
+
+void fz_check_peak(const pz_ctx *c, size_t size, double factor,
+                   const char *what)
+{
+    double limit = factor * (double)size + 1048576.0;
+    if (fz_verbose())
+        fprintf(stderr, "  %s: peak %zu bytes for %zu input bytes\n", what,
+                c->peak_bytes, size);
+    if ((double)c->peak_bytes > limit)
+        fz_fail("%s: a %zu-byte input took %zu bytes at the peak (limit "
+                "%.0f): the reader allocates what the file claims, not what "
+                "it holds", what, size, c->peak_bytes, limit);
 }
 
 void fz_ctx_end(pz_ctx *c, int st, const char *what)

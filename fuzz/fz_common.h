@@ -8,6 +8,9 @@
  *     input can be wrong; it cannot make a reader report an internal
  *     error or a numerical failure);
  *   - an error leaves a message (one line, "function: ...") and no output;
+ *   - no PZ_ERR_NOMEM: the inputs are small, so running out of memory
+ *     means the reader believed a count in the file (fz_check_peak
+ *     catches the allocations that did succeed);
  *   - every block allocated through the context is freed (live_blocks 0);
  *   - per reader: round trips (write what was read, read it back: the same
  *     bits), the invariants of the result (CSC sorted, finite values).
@@ -35,12 +38,19 @@ void fz_ctx_begin(pz_ctx *c);
 /* Check the status contract (see above) and that nothing is left
  * allocated; 'what' names the call for the report.  Aborts on a breach. */
 void fz_ctx_end(pz_ctx *c, int st, const char *what);
+/* The memory contract: the peak of the blocks allocated through c stays
+ * below factor * size + 1 MiB for an input of size bytes.  A reader that
+ * allocates what a count in the file asks for, before it has seen the
+ * data, breaks it (a 100-byte file must not take 8 GB). */
+void fz_check_peak(const pz_ctx *c, size_t size, double factor,
+                   const char *what);
 /* Check only the status and message of st (no leak check). */
 void fz_check_status(const pz_ctx *c, int st, const char *what);
-/* Report a broken contract on stderr and abort(). */
+/* Report a broken contract on stderr and abort(); returns only when the
+ * report matches FZ_KNOWN (a known bug, see fz_common.c). */
 void fz_fail(const char *fmt, ...)
 #ifdef __GNUC__
-    __attribute__((format(printf, 1, 2), noreturn))
+    __attribute__((format(printf, 1, 2)))
 #endif
     ;
 

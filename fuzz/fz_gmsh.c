@@ -82,6 +82,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         fz_mesh_check(m);
         fe_mesh_free(&c, &m);
     }
+    fz_check_peak(&c, size, 64, "fe_mesh_parse");
     fz_ctx_end(&c, st, "fe_mesh_parse");
     return 0;
 }

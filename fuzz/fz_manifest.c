@@ -158,6 +158,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         pz_record_free(&c, &rec);
     }
     pz_ctx_clear(&c);
+    fz_check_peak(&c, size, 512, "pz_stage_open_dir");
     fz_ctx_end(&c, PZ_OK, "pz_stage_open_dir");
     return 0;
 }

@@ -29,11 +29,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     fz_check_status(&c, st, "pz_mm_parse_dense");
     if (st < 0) {
         if (A != NULL) fz_fail("pz_mm_parse_dense: error %d but a matrix", st);
+        fz_check_peak(&c, size, 64, "pz_mm_parse_dense");
         fz_ctx_end(&c, st, "pz_mm_parse_dense");
         return 0;
     }
     if (A == NULL || A->m < 0 || A->n < 0)
         fz_fail("pz_mm_parse_dense: ok without a valid matrix");
+    fz_check_peak(&c, size, 64, "pz_mm_parse_dense");
     mn = (size_t)A->m * (size_t)A->n;
     for (k = 0; k < mn; k++)
         if (!isfinite(A->x[k]))
@@ -53,6 +55,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (mn > 0 && memcmp(A->x, B->x, mn * sizeof(double)) != 0)
             fz_fail("round trip: values differ");
     }
+    fz_check_peak(&c, size, 64, "pz_mm dense");
     pz_mat_free(&c, &A);
     pz_mat_free(&c, &B);
     fz_ctx_end(&c, st == PZ_ERR_NOMEM ? PZ_OK : st, "pz_mm dense");

@@ -56,11 +56,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (st < 0) {
         if (A != NULL) fz_fail("pz_mm_parse_sparse: error %d but a matrix",
                                st);
+        fz_check_peak(&c, size, 64, "pz_mm_parse_sparse");
         fz_ctx_end(&c, st, "pz_mm_parse_sparse");
         return 0;
     }
     if (A == NULL) fz_fail("pz_mm_parse_sparse: ok without a matrix");
     fz_csc_check(A);
+    fz_check_peak(&c, size, 64, "pz_mm_parse_sparse");
     snprintf(path, sizeof(path), "%s/sparse.mtx", fz_scratch());
     st = pz_mm_write_sparse(&c, path, A, "fuzz");
     if (st == PZ_OK) st = pz_mm_read_sparse(&c, path, &B);
@@ -78,6 +80,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
               memcmp(A->x, B->x, (size_t)nz * sizeof(double)) != 0)))
             fz_fail("round trip: entries differ");
     }
+    fz_check_peak(&c, size, 64, "pz_mm sparse");
     pz_sparse_free(&c, &A);
     pz_sparse_free(&c, &B);
     fz_ctx_end(&c, st == PZ_ERR_NOMEM ? PZ_OK : st, "pz_mm sparse");

@@ -139,6 +139,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         pz_ynode_free(&c, val);
         free(text);
     }
+    fz_check_peak(&c, size, 512, "pz_yaml");
     fz_ctx_end(&c, PZ_OK, "pz_yaml");
     return 0;
 }
