@@ -1,8 +1,8 @@
 /* analysis.c: closed-loop poles, margins at the plant input, disturbance
  * responses and tone attenuation of a design (analysis.h).
  *
- * Sweep: nf = 400 frequencies, logarithmic from 0.02 Hz... 0.98 Nyquist
- * (the lower end is min(0.1 Hz, 0.1 * lowest tone)); the margin crossings
+ * Sweep: 400 frequencies, logarithmic from min(0.1 Hz, 0.1 * lowest tone)
+ * to 0.98 Nyquist, plus the design tones themselves; the margin crossings
  * found between grid points are refined by 50 bisection steps on the exact
  * loop transfer.  Crossings through a pole of the loop (the internal model
  * at the tones, |l| > 1e6) are not phase crossovers and are skipped.
@@ -414,7 +414,7 @@ int dsn_analysis_run(pz_ctx *c, const pz_mat *Phi, const pz_mat *Gamma,
     for (i = 0; i < ntones; i++)
         if (0.1 * freqs[i] < fmin) fmin = 0.1 * freqs[i];
     fmax = 0.98 * 0.5 / T;
-    a->nf = 400;
+    a->nf = 400 + ntones;         /* the log grid plus the exact tones */
     a->ny = ny;
     a->nw = nw;
     a->f = (double *)pz_malloc(c, (size_t)a->nf, sizeof(double));
@@ -427,8 +427,17 @@ int dsn_analysis_run(pz_ctx *c, const pz_mat *Phi, const pz_mat *Gamma,
         st = PZ_ERR_NOMEM;
         goto done;
     }
-    for (i = 0; i < a->nf; i++)
-        a->f[i] = fmin * pow(fmax / fmin, (double)i / (a->nf - 1));
+    for (i = 0; i < 400; i++)
+        a->f[i] = fmin * pow(fmax / fmin, (double)i / 399.0);
+    for (i = 0; i < ntones; i++) {
+        /* insert tone i into the sorted grid */
+        int pos = 400 + i;
+        while (pos > 0 && a->f[pos - 1] > freqs[i]) {
+            a->f[pos] = a->f[pos - 1];
+            pos--;
+        }
+        a->f[pos] = freqs[i];
+    }
     for (i = 0; i < a->nf; i++) {
         if ((st = dsn_freq_mag(c, Phi, Eps, C, F, T, a->f[i],
                                a->ol + (size_t)i * ny * nw)) != PZ_OK)

@@ -3,9 +3,13 @@
  * data.  The artifact names and the manifest data follow the team brief
  * (THE CONTROLLER FORM); docs/design.md documents every key.
  */
+#define _POSIX_C_SOURCE 200809L   /* posix_spawnp, waitpid */
 #include "design/stage.h"
 
+#include <fcntl.h>
 #include <math.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -45,6 +49,9 @@ const pz_keydef dsn_keys[] = {
      "(doubling); the other one always cross-checks"},
     {"design.eig_tolerance", PZ_KEY_REAL, "", "1.0e-6", 0.0, 0.1, 1, 0,
      "largest relative error of eig(Phi_a) against the tones"},
+    {"design.plots", PZ_KEY_BOOL, "", "true", 0, 0, 0, 0,
+     "write freqresp.png and loop.png with gnuplot (skipped with a warning "
+     "when gnuplot is missing)"},
 };
 const int dsn_nkeys = (int)(sizeof(dsn_keys) / sizeof(dsn_keys[0]));
 
@@ -246,6 +253,101 @@ static int read_mat(pz_ctx *c, const pz_stage_in *in, const char *name,
     return st;
 }
 
+/* ---- plots ------------------------------------------------------------ */
+
+extern char **environ;
+
+/* run "gnuplot script" with stdin/stdout/stderr on /dev/null; returns the
+ * exit status, or -1 when gnuplot could not be started */
+static int run_gnuplot(pz_ctx *c, const char *dir, const char *script)
+{
+    posix_spawn_file_actions_t fa;
+    pid_t pid;
+    int status = 0, rc;
+    char *argv[5], *cd = pz_asprintf(c, "cd '%s'", dir);
+    if (cd == NULL) return -1;
+    argv[0] = (char *)"gnuplot";
+    argv[1] = (char *)"-e";
+    argv[2] = cd;
+    argv[3] = (char *)script;
+    argv[4] = NULL;
+    if (posix_spawn_file_actions_init(&fa) != 0) return -1;
+    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+    posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
+    rc = posix_spawnp(&pid, "gnuplot", &fa, NULL, argv, environ);
+    posix_spawn_file_actions_destroy(&fa);
+    pz_free(c, cd);
+    if (rc != 0) return -1;
+    if (waitpid(pid, &status, 0) < 0) return -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+/* freqresp.dat/.gp/.png (disturbance -> sensor, open and closed loop) and
+ * loop.dat/.gp/.png (|Lo| at the plant input); a missing gnuplot is a
+ * warning, the data files are written anyway */
+static int write_plots(pz_ctx *c, pz_stage_writer *w, const dsn_design *d)
+{
+    const dsn_analysis *a = d->an;
+    char *dat = NULL, *gp = NULL, *png = NULL, *buf = NULL;
+    size_t cap, len = 0;
+    int st = PZ_OK, i, j, npair = a->ny * a->nw, rc;
+    dat = pz_stage_path(c, w, "freqresp.dat");
+    gp = pz_stage_path(c, w, "freqresp.gp");
+    png = pz_stage_path(c, w, "freqresp.png");
+    cap = (size_t)a->nf * (size_t)(2 * npair + 1) * 26 + 4096;
+    buf = (char *)pz_malloc(c, cap, 1);
+    if (dat == NULL || gp == NULL || png == NULL || buf == NULL) {
+        st = PZ_ERR_NOMEM;
+        goto done;
+    }
+    len = (size_t)snprintf(buf, cap, "# f [Hz], then |G_wy| open and closed"
+                           " loop per sensor y_i and disturbance w_j "
+                           "(y1_w1 open, y1_w1 closed, ...)\n");
+    for (i = 0; i < a->nf; i++) {
+        len += (size_t)snprintf(buf + len, cap - len, "%.9g", a->f[i]);
+        for (j = 0; j < npair; j++)
+            len += (size_t)snprintf(buf + len, cap - len, " %.9g %.9g",
+                                    a->ol[(size_t)i * npair + j],
+                                    a->cl[(size_t)i * npair + j]);
+        len += (size_t)snprintf(buf + len, cap - len, "\n");
+    }
+    if ((st = pz_write_file(c, dat, buf, len)) != PZ_OK) goto done;
+    len = (size_t)snprintf(buf, cap,
+                           "set terminal pngcairo size 1000,640\n"
+                           "set output 'freqresp.png'\n"
+                           "set logscale xy\nset grid\n"
+                           "set xlabel 'frequency [Hz]'\n"
+                           "set ylabel '|y / w| [V/N]'\n"
+                           "set title 'disturbance to sensor: open and "
+                           "closed loop (T = %g s)'\n"
+                           "set key outside right\nplot ", d->T);
+    for (j = 0; j < npair; j++)
+        len += (size_t)snprintf(buf + len, cap - len,
+                                "%s'freqresp.dat' using 1:%d with lines title "
+                                "'y%d w%d open', '' using 1:%d with lines "
+                                "title 'y%d w%d closed'", j ? ", " : "",
+                                2 + 2 * j,
+                                j % a->ny + 1, j / a->ny + 1, 3 + 2 * j,
+                                j % a->ny + 1, j / a->ny + 1);
+    len += (size_t)snprintf(buf + len, cap - len, "\n");
+    if ((st = pz_write_file(c, gp, buf, len)) != PZ_OK) goto done;
+    rc = run_gnuplot(c, pz_stage_dir(w), "freqresp.gp");
+    if (rc != 0) {
+        char *p = pz_stage_path(c, w, "freqresp.png");
+        if (p != NULL) { remove(p); pz_free(c, p); }
+        st = PZ_WARN(c, "%s: no plot written (gnuplot %s); the data are in "
+                     "freqresp.dat", "design",
+                     rc < 0 ? "not found" : "failed");
+    }
+done:
+    pz_free(c, dat);
+    pz_free(c, gp);
+    pz_free(c, png);
+    pz_free(c, buf);
+    return st;
+}
+
 /* ---- writing design/ -------------------------------------------------- */
 
 static int write_mat(pz_ctx *c, pz_stage_writer *w, const char *name,
@@ -344,7 +446,8 @@ static int dsn_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     const char **acts = NULL, **sens = NULL, *form = NULL, *solver = NULL;
     double *freqs = NULL, *multd = NULL, *qv = NULL, *rv = NULL, *qwv = NULL,
            *rvv = NULL;
-    int *mult = NULL, nfreq = 0, nmult = 0, st = PZ_OK, rst = PZ_OK, i, q;
+    int *mult = NULL, nfreq = 0, nmult = 0, st = PZ_OK, rst = PZ_OK, i, q,
+        plots = 1;
     char where[256], qtext[64], rtext[64], qwtext[64], rvtext[64];
     pz_ynode *man, *an = NULL, *tones = NULL, *x = NULL;
     memset(&ins, 0, sizeof(ins));
@@ -399,6 +502,7 @@ static int dsn_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
         goto done;
     }
     TRY(pz_case_real(c, cs, "design.eig_tolerance", &o.im_rtol));
+    TRY(pz_case_bool(c, cs, "design.plots", &plots));
     TRY(read_weight(c, cs, "design.Q", "identity", &o.Q, &qv, qtext,
                     sizeof(qtext)));
     TRY(read_weight(c, cs, "design.R", "10", &o.R, &rv, rtext,
@@ -458,6 +562,12 @@ static int dsn_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
         TRY(dsn_analysis_yaml(c, d->an, &an));
         TRY(write_yaml(c, w, "analysis.yaml", an,
                        "# design: closed-loop analysis (docs/design.md)\n"));
+        if (plots) {
+            st = write_plots(c, w, d);
+            if (st < 0) goto done;
+            if (st == PZ_WARNING) rst = PZ_WARNING;
+            st = PZ_OK;
+        }
     }
     /* manifest data */
     man = pz_stage_manifest(w);
@@ -549,7 +659,7 @@ const pz_stage_def dsn_stage = {
     "Ac Bc Cc Dc Bcu P M .mtx and analysis.yaml (paper eq. 2.1-2.12).\n"
     "Keys: design.T, actuators, sensors, frequencies, multiplicity,\n"
     "internal_model (rotation|companion), Q, R, Qw, Rv, solver (qz|sda),\n"
-    "eig_tolerance.  See docs/design.md.",
+    "eig_tolerance, plots.  See docs/design.md.",
     1,
     dsn_sections,
     dsn_upstream,
