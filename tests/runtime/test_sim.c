@@ -324,6 +324,61 @@ static void test_fault_saturation(void **state)
     assert_int_equal(L.safe_entries, 0);
 }
 
+/* ---- allocation failures ------------------------------------------------- */
+
+/* Every allocation of model loading, discretization, the reference
+ * controller, a short run with its log and the spectral radius, failed in
+ * turn: an error each time, nothing leaked (pz_test_alloc_loop). */
+static int alloc_run(pz_ctx *c, void *data)
+{
+    rt_model *m = NULL;
+    rt_plant *p = NULL;
+    rt_refctrl *r = NULL;
+    rt_sim_log *log = NULL;
+    rt_sim_cfg cfg;
+    rt_excitation e;
+    rt_ctrl ops;
+    double rho;
+    int sens = FB, act = ACT, st;
+    (void)data;
+    st = rt_model_load(c, pz_test_src("tests/data/synthetic/reduce/truth"), &m);
+    if (st == PZ_OK) st = rt_plant_new(c, m, 1e-3, 2, &p);
+    if (st == PZ_OK)
+        st = rt_refctrl_load(c, pz_test_src("tests/data/synthetic/design"), &r);
+    if (st == PZ_OK) {
+        rt_refctrl_ops(r, &ops);
+        rt_sim_cfg_default(&cfg);
+        memset(&e, 0, sizeof e);
+        e.kind = RT_EX_SINE;
+        e.f = 9.573;
+        e.amplitude = 1.0;
+        cfg.exc = &e;
+        cfg.nexc = 1;
+        cfg.sensor[0] = FB;
+        cfg.actuator[0] = ACT;
+        cfg.duration = 0.05;
+        cfg.control_on = 0.02;
+        st = rt_sim_run(c, &cfg, p, &ops, &log, NULL);
+    }
+    if (st == PZ_OK)
+        st = rt_closed_loop_radius(c, m, 1e-3, r->Ac, r->Bc, r->Cc, r->Dc,
+                                   &sens, &act, &rho);
+    rt_sim_log_free(c, &log);
+    rt_refctrl_free(c, &r);
+    rt_plant_free(c, &p);
+    rt_model_free(c, &m);
+    return st;
+}
+
+static void test_alloc_failures(void **state)
+{
+    long n;
+    (void)state;
+    n = pz_test_alloc_loop(alloc_run, NULL);
+    print_message("%ld allocations, each failed in turn\n", n);
+    assert_true(n > 20);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -345,6 +400,7 @@ int main(void)
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_fault_saturation,
                                         pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test(test_alloc_failures),
     };
     return cmocka_run_group_tests_name("runtime.sim", tests, NULL, NULL);
 }
