@@ -10,7 +10,8 @@ in its own process (peak RSS from wait4), with the same sigma and a
 Lanczos/ARPACK tolerance of 1e-10; the residual of every pair is computed
 here, the same way for both, as
     max_i ||K phi_i - lambda_i M phi_i|| / (||K phi_i|| + |lambda_i| ||M phi_i||)
-Writes bench/reduce/results.md (DOF, k, time, memory, residual, ratio).
+Writes bench/reduce/results.md (DOF, k, time, memory, residual, ratio) and
+the raw rows in results.json (--out-append adds to them).
 
 rd_bench is compiled from rd_bench.c against a configured build tree
 (--build, default build-reduce): its libpz_reduce.a and libpz_core.a.
@@ -128,7 +129,11 @@ def main():
     ap.add_argument("--build", default=os.path.join(ROOT, "build-reduce"))  # needs pz_reduce built
     ap.add_argument("--no-scipy", action="store_true")
     ap.add_argument("--out", default=os.path.join(HERE, "results.md"))
+    ap.add_argument("--out-append", action="store_true",
+                    help="add the rows to those of an earlier run (results.json)")
     ap.add_argument("--tol", type=float, default=1e-10)
+    ap.add_argument("--free", action="store_true",
+                    help="free panel (6 rigid-body modes, exact degenerate pairs)")
     a = ap.parse_args()
 
     exe = compile_driver(a.build)
@@ -143,22 +148,25 @@ def main():
         for d in a.dof:
             out = os.path.join(tmp, f"panel{d}")
             subprocess.run([sys.executable, os.path.join(HERE, "shellmodel.py"),
-                            "--dof", str(d), "--out", out], check=True,
+                            "--dof", str(d), "--out", out] +
+                           (["--free"] if a.free else []), check=True,
                            stdout=subprocess.DEVNULL)
-            models.append((f"panel ({d} DOF asked)", os.path.join(out, "K.mtx"),
-                           os.path.join(out, "M.mtx")))
+            models.append((f"{'free' if a.free else 'cantilever'} panel",
+                           os.path.join(out, "K.mtx"), os.path.join(out, "M.mtx")))
     rows = []
     for name, kp, mp in models:
         size_km = os.path.getsize(kp) + os.path.getsize(mp)
         for k in a.k:
-            out, wall = run_measured(wrap_rss([exe, kp, mp, str(k), "0", "1e-6"]), env)
+            out, wall = run_measured(wrap_rss([exe, kp, mp, str(k), "0", "1e-6",
+                                               "1" if a.free else "0"]), env)
             ours = last_json(out)
             sigma = ours["sigma"]
             # bytes of K, M (CSC: 12 bytes per stored entry, lower triangle)
             # and of the supernodal factor (8 per value plus the indices)
             mem_kmf = (12 * (ours["nnz_K"] + ours["nnz_M"]) +
                        8.5 * ours["factor_nnz"]) / 2**20
-            row = {"model": name, "n": ours["n"], "k": k,
+            row = {"model": name, "n": ours["n"], "k": k, "kept": len(ours["freq_hz"]),
+                   "nruns": ours["nruns"],
                    "ours_t": ours["t_total"], "ours_wall": wall,
                    "ours_eig_t": ours["t_factor"] + ours["t_lanczos"],
                    "t_inertia": ours["t_inertia"],
@@ -178,9 +186,14 @@ def main():
                             "f_scipy": [math.sqrt(max(l, 0)) / (2 * math.pi)
                                         for l in sc["lambda"]]})
                 row["fdiff"] = max(abs(x - y) / y for x, y in
-                                   zip(row["f_ours"], row["f_scipy"]) if y > 0)
+                                   zip(row["f_ours"], row["f_scipy"]) if y > 1e-2)
             rows.append(row)
             print(json.dumps(row), flush=True)
+    jpath = os.path.splitext(a.out)[0] + ".json"
+    if a.out_append and os.path.exists(jpath):
+        rows = json.load(open(jpath)) + rows
+    with open(jpath, "w") as f:
+        json.dump(rows, f, indent=1)
     write_md(a.out, rows)
 
 
@@ -201,14 +214,14 @@ def write_md(path, rows):
              "||K phi - lambda M phi|| / (||K phi|| + |lambda| ||M phi||). "
              "Memory: peak RSS of the process; 'K+M+L' the bytes of K, M "
              "and the Cholesky factor.", "",
-             "| model | DOF | k | ours total s | ours eig s | inertia s | scipy s "
+             "| model | DOF | k (kept) | ours total s | ours eig s | inertia s | scipy s "
              "| ratio scipy/ours | ours RSS MB | K+M+L MB | scipy RSS MB "
              "| ours residual | scipy residual | max rel. freq. diff |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         sc = "scipy_t" in r
-        lines.append("| {} | {} | {} | {:.2f} | {:.2f} | {:.2f} | {} | {} | {:.0f} | {:.0f} | {} | {:.1e} | {} | {} |".format(
-            r["model"], r["n"], r["k"], r["ours_t"], r["ours_eig_t"], r["t_inertia"],
+        lines.append("| {} | {} | {} ({}) | {:.2f} | {:.2f} | {:.2f} | {} | {} | {:.0f} | {:.0f} | {} | {:.1e} | {} | {} |".format(
+            r["model"], r["n"], r["k"], r.get("kept", r["k"]), r["ours_t"], r["ours_eig_t"], r["t_inertia"],
             f"{r['scipy_t']:.2f}" if sc else "-",
             f"{r['scipy_t'] / r['ours_t']:.1f}" if sc else "-",
             r["ours_rss"], r["kmf_mb"],

@@ -1,7 +1,7 @@
 /* rd_bench.c: time rd_modes_compute on K.mtx, M.mtx (the reduce benchmark
  * driver; bench/reduce/bench.py builds and runs it).
  *
- * usage: rd_bench K.mtx M.mtx k [sigma] [tol]
+ * usage: rd_bench K.mtx M.mtx k [sigma] [tol] [free]
  * Prints one line of JSON: n, k, the frequencies, the times (total and by
  * part), solves, residual, M-orthonormality error, factor size and peak RSS.
  */
@@ -31,7 +31,7 @@ int main(int argc, char **argv)
     int st;
 
     if (argc < 4) {
-        fprintf(stderr, "usage: rd_bench K.mtx M.mtx k [sigma] [tol]\n");
+        fprintf(stderr, "usage: rd_bench K.mtx M.mtx k [sigma] [tol] [free]\n");
         return 2;
     }
     pz_ctx_init(&c);
@@ -48,6 +48,7 @@ int main(int argc, char **argv)
     o.count = atoi(argv[3]);
     if (argc > 4) o.sigma = atof(argv[4]);
     if (argc > 5) o.tol = atof(argv[5]);
+    if (argc > 6) o.free = atoi(argv[6]);
     st = rd_modes_compute(&c, K, M, &o, &md);
     if (st < 0) {
         fprintf(stderr, "rd_bench: %s\n", c.msg);

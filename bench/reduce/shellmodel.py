@@ -13,7 +13,7 @@ thick, E = 20 GPa, rho = 1900 kg/m^3 (beam sections chosen as strips of the
 plate).  Writes K.mtx and M.mtx (coordinate real symmetric, lower triangle,
 %.17g) with scipy.io.mmwrite.
 
-usage: shellmodel.py --dof 100000 --out DIR
+usage: shellmodel.py --dof 100000 --out DIR [--free]
 """
 import argparse
 import math
@@ -60,7 +60,7 @@ def beam_kl_ml(E, G, A, Iy, Iz, J, rho, L):
     return k, m
 
 
-def build(nside, E=20e9, nu=0.3, rho=1900.0, h=3e-3, size=1.0):
+def build(nside, E=20e9, nu=0.3, rho=1900.0, h=3e-3, size=1.0, clamp=True):
     G = E / (2 * (1 + nu))
     dx = size / (nside - 1)
     nn = nside * nside
@@ -102,6 +102,8 @@ def build(nside, E=20e9, nu=0.3, rho=1900.0, h=3e-3, size=1.0):
     # drilling (rz) stiffness is tiny in a shell; the in-plane beams give it
     # clamp x = 0
     fixed = np.concatenate([6 * idx[0, :, None] + np.arange(6)]).ravel()
+    if not clamp:
+        fixed = np.zeros(0, dtype=int)
     free = np.setdiff1d(np.arange(n), fixed)
     K = K[free][:, free]
     M = M[free][:, free]
@@ -114,9 +116,10 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--dof", type=int, default=100000)
     ap.add_argument("--out", required=True)
+    ap.add_argument("--free", action="store_true", help="no clamp (6 rigid-body modes)")
     a = ap.parse_args()
     nside = max(3, int(round(math.sqrt(a.dof / 6.0 + 0.25))) + 0)
-    K, M = build(nside)
+    K, M = build(nside, clamp=not a.free)
     os.makedirs(a.out, exist_ok=True)
     scipy.io.mmwrite(os.path.join(a.out, "K.mtx"), sp.tril(K).tocoo(), symmetry="symmetric", precision=17)
     scipy.io.mmwrite(os.path.join(a.out, "M.mtx"), sp.tril(M).tocoo(), symmetry="symmetric", precision=17)
