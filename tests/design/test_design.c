@@ -140,6 +140,60 @@ static void test_rotation_vs_scipy(void **state)
     synth_free(c, &s);
 }
 
+/* The paper's two designs (section 3; issue 5): additional dynamics at f1,
+ * order 8, Q = I(8), R = 10, and at f1, f2, f3, order 12, Q = I(12),
+ * R = 10, each in the companion and the rotation form, on the synthetic
+ * model (3 modes, like the paper's design model).  All stabilizing, the
+ * residuals and condition estimates reported; the order-8 designs against
+ * scipy (tests/data/design/make_oracle.py: residuals 8.9e-13 rotation and
+ * 2.2e-12 companion) to 1e-8. */
+static void test_paper_designs(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    static const double f1[1] = {9.573};
+    synth s;
+    int k;
+    synth_load(c, &s);
+    for (k = 0; k < 4; k++) {
+        dsn_options o;
+        dsn_design *d = NULL;
+        int st;
+        opts_paper(&o);
+        o.form = (k % 2) ? DSN_IM_COMPANION : DSN_IM_ROTATION;
+        if (k < 2) { o.freq_hz = f1; o.ntones = 1; }
+        pz_ctx_clear(c);
+        st = dsn_design_run(c, &s.m, &o, &d);
+        if (st < 0) print_error("%s\n", c->msg);
+        assert_true(st >= 0);
+        print_message("order %d %s: LQ residual %.3g, cond %.3g, cond(P) "
+                      "%.3g, digits %.1f, rho %.12f; Kalman residual %.3g; "
+                      "closed loop %.12f; worst tone ratio %.3g%s\n",
+                      d->Phi_d->n, k % 2 ? "companion" : "rotation",
+                      d->lq.residual, d->lq.cond, d->lq.cond_P, d->lq.digits,
+                      d->lq.spectral_radius, d->kf.residual,
+                      d->an->rho_closed, d->an->max_ratio,
+                      st == PZ_WARNING ? " (warning)" : "");
+        assert_int_equal(d->Phi_d->n, k < 2 ? 8 : 12);
+        assert_true(d->lq.spectral_radius < 1.0);
+        assert_true(d->an->rho_closed < 1.0);
+        assert_true(d->an->max_ratio < 1e-6);
+        if (k < 2) {
+            const char *dir = k ? "design/order8_companion"
+                                : "design/order8_rotation";
+            char p[128];
+            snprintf(p, sizeof(p), "%s/Phi_d.mtx", dir);
+            expect_close_mat(c, d->Phi_d, p, 1e-13);
+            snprintf(p, sizeof(p), "%s/P.mtx", dir);
+            expect_close_mat(c, d->P, p, 1e-8);
+            snprintf(p, sizeof(p), "%s/L.mtx", dir);
+            expect_close_mat(c, d->L, p, 1e-8);
+        }
+        dsn_design_free(c, &d);
+    }
+    pz_ctx_clear(c);
+    synth_free(c, &s);
+}
+
 static void test_margins(void **state)
 {
     pz_ctx *c = (pz_ctx *)*state;
@@ -563,6 +617,9 @@ int main(void)
                                         pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_margins, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_paper_designs,
+                                        pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_companion_vs_scipy,
                                         pz_test_ctx_setup,
