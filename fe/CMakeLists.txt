@@ -3,6 +3,7 @@
 add_library(pz_fe
   src/mesh.c
   src/shell.c
+  src/assembly.c
   )
 add_library(piezoshell::fe ALIAS pz_fe)
 target_include_directories(pz_fe PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

@@ -563,10 +563,13 @@ int fe_shell_element(pz_ctx *c, const fe_shell_in *in, fe_shell_out *out)
     /* material reference direction in the plane */
     tn = dot3(in->ref, e3);
     for (a = 0; a < 3; a++) rp[a] = in->ref[a] - tn * e3[a];
-    if (!(norm3(rp) > 1e-3 * norm3(in->ref)))
+    if (norm3(rp) > 1e-3 * norm3(in->ref))
+        psi = atan2(dot3(rp, e2), dot3(rp, e1));
+    else if (in->ref_any)
+        psi = 0;
+    else
         return PZ_ERROR(c, PZ_ERR_INPUT, "the material reference direction "
                         "is normal to the element");
-    psi = atan2(dot3(rp, e2), dot3(rp, e1));
     fe_section_abd(in->layer, in->nlayer, psi, A, B, D, S, mm);
     for (i = 0; i < 3; i++)
         for (j = 0; j < 3; j++) {

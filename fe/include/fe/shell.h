@@ -10,8 +10,11 @@
  *     constant-strain membrane;
  *   - drilling rotation: the Hughes-Brezzi (1989, CMAME 72, 105-121)
  *     penalty alpha * A66 * integral (theta_z - omega)^2 dA, omega =
- *     (dv/dx - du/dy) / 2, fully integrated, alpha small (default 1e-3):
- *     a rigid in-plane rotation has no energy, no spurious zero modes;
+ *     (dv/dx - du/dy) / 2, fully integrated, alpha small (default 0.1,
+ *     FE_DRILL_DEFAULT): a rigid in-plane rotation has no energy, no
+ *     spurious zero modes.  Results change by < 0.3% for alpha in
+ *     [1e-2, 1] (tests/fe/test_verif.c); below 1e-3 the nearly free
+ *     drilling rotations of faceted curved shells soften them spuriously;
  *   - warped quadrilaterals: the element is formed on the mean plane and
  *     joined to the nodes by rigid links (u_p = u + theta x (p - x)), so
  *     rigid-body motions of warped elements stay strain free;
@@ -91,13 +94,18 @@ typedef struct fe_shell_in {
     double top[3];       /* the top normal n satisfies n . top > 0          */
     double ref[3];       /* material reference direction, projected on the
                             element plane                                   */
+    int ref_any;         /* 1: ref is only a hint (isotropic section): when
+                            it is normal to the element, use the element's
+                            own in-plane axis instead of failing            */
     int nlayer;
     const fe_layer *layer;
     int nelectrode;      /* electrodes referenced by layers (<= 4)         */
-    double drill;        /* drilling penalty factor alpha (1e-3 default)    */
+    double drill;        /* drilling penalty factor alpha (0.1 default)     */
 } fe_shell_in;
 
 enum { FE_SHELL_MAXDOF = 24, FE_SHELL_MAXEL = 4 };
+
+#define FE_DRILL_DEFAULT 0.1
 
 typedef struct fe_shell_out {
     int ndof;                       /* 6 * nodes                           */

@@ -1,0 +1,962 @@
+/* assembly.c: the global loop around the shell kernel, supports, patches,
+ * channels, shaker and measurement points, loads and the static solve.
+ *
+ * Method (see fe/model.h for the equations): element matrices from
+ * fe_shell_element are scattered into triplet arrays (lower triangle of the
+ * free DOFs only), which CHOLMOD compresses (cholmod_l_triplet_to_sparse:
+ * duplicates summed, rows sorted) into symmetric-lower CSC, then copied
+ * into core's pz_sparse (int64 CSC, the layout of cholmod_l).  Fixed DOFs
+ * are never numbered.  Channels are formed from the patch coupling matrix
+ * Kuv; an open-circuit voltage sensor adds k k' / C to the triplets of K
+ * before compression.
+ * Workspace: the triplets (about 300 per quadrilateral for K and M each),
+ * one n-vector per channel at a time.
+ * Failure modes: PZ_ERR_INPUT naming the group, element or item at fault;
+ * PZ_ERR_NOMEM; PZ_ERR_NUMERIC (CHOLMOD failure, residual check).
+ */
+#include "fe/model.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cholmod.h>
+
+/* ---- triplets -------------------------------------------------------- */
+
+typedef struct trip {
+    int64_t n, cap;
+    int64_t *i, *j;
+    double *x;
+} trip;
+
+static int trip_add(pz_ctx *c, trip *t, int64_t i, int64_t j, double x)
+{
+    if (t->n == t->cap) {
+        int64_t nc = t->cap ? 2 * t->cap : 1024;
+        int64_t *ni = (int64_t *)pz_realloc(c, t->i, (size_t)nc,
+                                            sizeof(int64_t));
+        int64_t *nj;
+        double *nx;
+        if (ni == NULL) return PZ_ERR_NOMEM;
+        t->i = ni;
+        nj = (int64_t *)pz_realloc(c, t->j, (size_t)nc, sizeof(int64_t));
+        if (nj == NULL) return PZ_ERR_NOMEM;
+        t->j = nj;
+        nx = (double *)pz_realloc(c, t->x, (size_t)nc, sizeof(double));
+        if (nx == NULL) return PZ_ERR_NOMEM;
+        t->x = nx;
+        t->cap = nc;
+    }
+    t->i[t->n] = i;
+    t->j[t->n] = j;
+    t->x[t->n] = x;
+    t->n++;
+    return PZ_OK;
+}
+
+static int trip_reserve(pz_ctx *c, trip *t, int64_t cap)
+{
+    if (cap <= t->cap) return PZ_OK;
+    t->i = (int64_t *)pz_realloc(c, t->i, (size_t)cap, sizeof(int64_t));
+    if (t->i == NULL) return PZ_ERR_NOMEM;
+    t->j = (int64_t *)pz_realloc(c, t->j, (size_t)cap, sizeof(int64_t));
+    if (t->j == NULL) return PZ_ERR_NOMEM;
+    t->x = (double *)pz_realloc(c, t->x, (size_t)cap, sizeof(double));
+    if (t->x == NULL) return PZ_ERR_NOMEM;
+    t->cap = cap;
+    return PZ_OK;
+}
+
+static void trip_free(pz_ctx *c, trip *t)
+{
+    pz_free(c, t->i);
+    pz_free(c, t->j);
+    pz_free(c, t->x);
+    memset(t, 0, sizeof(*t));
+}
+
+static void cm_start(pz_ctx *c, cholmod_common *cm)
+{
+    pz_suitesparse_install(c);
+    cholmod_l_start(cm);
+    cm->print = 0;          /* library code never prints */
+}
+
+/* Compress triplets into a new pz_sparse (m x n; symmetric: lower). */
+static int trip_compress(pz_ctx *c, const trip *t, int m, int n,
+                         int symmetric, pz_sparse **A)
+{
+    cholmod_common cm;
+    cholmod_triplet T;
+    cholmod_sparse *S = NULL;
+    int st = PZ_OK;
+    int64_t nnz;
+    int64_t dummy_i = 0, dummy_j = 0;
+    double dummy_x = 0;
+    *A = NULL;
+    cm_start(c, &cm);
+    memset(&T, 0, sizeof(T));
+    T.nrow = (size_t)m;
+    T.ncol = (size_t)n;
+    T.nzmax = (size_t)(t->n > 0 ? t->n : 1);
+    T.nnz = (size_t)t->n;
+    T.i = t->n > 0 ? (void *)t->i : (void *)&dummy_i;
+    T.j = t->n > 0 ? (void *)t->j : (void *)&dummy_j;
+    T.x = t->n > 0 ? (void *)t->x : (void *)&dummy_x;
+    T.stype = symmetric ? -1 : 0;
+    T.itype = CHOLMOD_LONG;
+    T.xtype = CHOLMOD_REAL;
+    T.dtype = CHOLMOD_DOUBLE;
+    S = cholmod_l_triplet_to_sparse(&T, 0, &cm);
+    if (S == NULL) {
+        st = cm.status == CHOLMOD_OUT_OF_MEMORY
+                 ? PZ_ERROR(c, PZ_ERR_NOMEM, "CHOLMOD out of memory")
+                 : PZ_ERROR(c, PZ_ERR_NUMERIC, "cholmod_l_triplet_to_sparse "
+                            "failed (status %d)", cm.status);
+        goto done;
+    }
+    nnz = ((int64_t *)S->p)[n];
+    st = pz_sparse_new(c, m, n, nnz, symmetric, A);
+    if (st) goto done;
+    memcpy((*A)->p, S->p, (size_t)(n + 1) * sizeof(int64_t));
+    if (nnz > 0) {
+        memcpy((*A)->i, S->i, (size_t)nnz * sizeof(int64_t));
+        memcpy((*A)->x, S->x, (size_t)nnz * sizeof(double));
+    }
+done:
+    cholmod_l_free_sparse(&S, &cm);
+    cholmod_l_finish(&cm);
+    return st;
+}
+
+/* A cholmod_sparse header viewing a pz_sparse (no copy). */
+static void cm_view(const pz_sparse *A, cholmod_sparse *S)
+{
+    memset(S, 0, sizeof(*S));
+    S->nrow = (size_t)A->m;
+    S->ncol = (size_t)A->n;
+    S->nzmax = (size_t)(A->p[A->n] > 0 ? A->p[A->n] : 1);
+    S->p = A->p;
+    S->i = A->i;
+    S->x = A->x;
+    S->stype = A->symmetric ? -1 : 0;
+    S->itype = CHOLMOD_LONG;
+    S->xtype = CHOLMOD_REAL;
+    S->dtype = CHOLMOD_DOUBLE;
+    S->sorted = 1;
+    S->packed = 1;
+}
+
+/* ---- helpers --------------------------------------------------------- */
+
+static const fe_group *need_group(pz_ctx *c, const fe_mesh *mesh,
+                                  const char *group, const char *who,
+                                  int *st)
+{
+    const fe_group *g = fe_mesh_group(mesh, group);
+    if (g == NULL) {
+        *st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: group '%s' is not a physical "
+                       "group of %s", who, group, mesh->path);
+        return NULL;
+    }
+    if (g->nnode == 0) {
+        *st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: group '%s' of %s is empty", who,
+                       group, mesh->path);
+        return NULL;
+    }
+    return g;
+}
+
+/* Re-raise an element error with the element's file, line and tag. */
+static int elem_error(pz_ctx *c, const fe_mesh *mesh, int e,
+                      const char *secname)
+{
+    char msg[PZ_MSG_LEN];
+    const char *p = strstr(c->msg, ": ");
+    snprintf(msg, sizeof(msg), "%s", p ? p + 2 : c->msg);
+    c->status = PZ_OK;
+    c->msg[0] = '\0';
+    return PZ_ERROR(c, PZ_ERR_INPUT, "%s:%d: element %lld (%s): %s",
+                    mesh->path, mesh->eline[e], (long long)mesh->etag[e],
+                    secname, msg);
+}
+
+static void top_vector(const fe_section_def *s, const double xc[3],
+                       double top[3])
+{
+    int a;
+    double d[3], dn = 0, r[3], rd = 0;
+    switch (s->top_kind) {
+    case FE_TOP_TOWARD_POINT:
+        for (a = 0; a < 3; a++) top[a] = s->top_point[a] - xc[a];
+        break;
+    case FE_TOP_AWAY_FROM_POINT:
+        for (a = 0; a < 3; a++) top[a] = xc[a] - s->top_point[a];
+        break;
+    case FE_TOP_AWAY_FROM_AXIS:
+    case FE_TOP_TOWARD_AXIS:
+        for (a = 0; a < 3; a++) dn += s->top_dir[a] * s->top_dir[a];
+        dn = sqrt(dn);
+        for (a = 0; a < 3; a++) {
+            d[a] = s->top_dir[a] / dn;
+            r[a] = xc[a] - s->top_point[a];
+            rd += r[a] * d[a];
+        }
+        for (a = 0; a < 3; a++) {
+            top[a] = r[a] - rd * d[a];          /* radial, from the axis */
+            if (s->top_kind == FE_TOP_TOWARD_AXIS) top[a] = -top[a];
+        }
+        break;
+    default:
+        for (a = 0; a < 3; a++) top[a] = s->top_dir[a];
+    }
+}
+
+static double ply_total(const fe_section_def *s)
+{
+    double t = 0;
+    int k;
+    for (k = 0; k < s->nply; k++) t += s->ply[k].thickness;
+    return t;
+}
+
+/* Build the kernel input of element e. nl layers in lay (capacity). */
+static void make_input(const fe_mesh *mesh, const fe_model *md, int e,
+                       int sec, int ptop, int pbot, double drill,
+                       fe_layer *lay, fe_shell_in *in)
+{
+    const fe_section_def *s = &md->section[sec];
+    int nv = mesh->eptr[e + 1] - mesh->eptr[e], i, a, k;
+    double xc[3] = {0, 0, 0}, T = ply_total(s), z;
+    memset(in, 0, sizeof(*in));
+    in->type = mesh->etype[e];
+    for (i = 0; i < nv; i++) {
+        const double *x = mesh->xyz + 3 * mesh->enode[mesh->eptr[e] + i];
+        for (a = 0; a < 3; a++) {
+            in->x[i][a] = x[a];
+            xc[a] += x[a] / nv;
+        }
+    }
+    top_vector(s, xc, in->top);
+    if (s->has_ref) {
+        memcpy(in->ref, s->ref, sizeof(in->ref));
+    } else {
+        in->ref_any = 1;
+        if (s->top_kind == FE_TOP_AWAY_FROM_AXIS ||
+            s->top_kind == FE_TOP_TOWARD_AXIS)
+            memcpy(in->ref, s->top_dir, sizeof(in->ref));
+        else
+            in->ref[0] = 1;
+    }
+    z = -0.5 * T - s->offset;                 /* bottom of the ply stack */
+    for (k = 0; k < s->nply; k++) {
+        lay[k].mat = s->ply[k].mat;
+        lay[k].zb = z;
+        z += s->ply[k].thickness;
+        lay[k].zt = z;
+        lay[k].angle = s->ply[k].angle;
+        lay[k].electrode = -1;
+        lay[k].vsign = 0;
+    }
+    in->nlayer = s->nply;
+    if (ptop >= 0) {
+        fe_layer *L = &lay[in->nlayer++];
+        const fe_patch_def *p = &md->patch[ptop];
+        L->mat = p->mat;
+        L->zb = 0.5 * T - s->offset;
+        L->zt = L->zb + p->thickness;
+        L->angle = 0;
+        L->electrode = 0;
+        L->vsign = p->poling;
+    }
+    if (pbot >= 0) {
+        fe_layer *L = &lay[in->nlayer++];
+        const fe_patch_def *p = &md->patch[pbot];
+        L->mat = p->mat;
+        L->zt = -0.5 * T - s->offset;
+        L->zb = L->zt - p->thickness;
+        L->angle = 0;
+        L->electrode = 1;
+        L->vsign = p->poling;
+    }
+    in->layer = lay;
+    in->nelectrode = 2;
+    in->drill = drill;
+}
+
+/* ---- assembly -------------------------------------------------------- */
+
+int fe_assemble(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
+                fe_system **out)
+{
+    fe_system *S = NULL;
+    trip tK = {0, 0, NULL, NULL, NULL}, tM = {0, 0, NULL, NULL, NULL};
+    trip tP = {0, 0, NULL, NULL, NULL}, tA = {0, 0, NULL, NULL, NULL};
+    int *ptop = NULL, *pbot = NULL, *active = NULL, *pch = NULL;
+    unsigned *fixed = NULL;
+    fe_layer *lay = NULL;
+    double *kv = NULL;
+    fe_shell_out *eo = NULL;
+    int st = PZ_OK, e, k, maxply = 0, n = 0, i;
+    double drill = md->drill > 0 ? md->drill : FE_DRILL_DEFAULT;
+    char who[256];
+
+    *out = NULL;
+    S = (fe_system *)pz_calloc(c, 1, sizeof(fe_system));
+    if (S == NULL) return PZ_ERR_NOMEM;
+    S->nnode = mesh->nnode;
+    S->elem_section = (int *)pz_malloc(c, (size_t)mesh->nelem + 1,
+                                       sizeof(int));
+    ptop = (int *)pz_malloc(c, (size_t)mesh->nelem + 1, sizeof(int));
+    pbot = (int *)pz_malloc(c, (size_t)mesh->nelem + 1, sizeof(int));
+    active = (int *)pz_calloc(c, (size_t)mesh->nnode + 1, sizeof(int));
+    fixed = (unsigned *)pz_calloc(c, (size_t)mesh->nnode + 1,
+                                  sizeof(unsigned));
+    S->node_dof = (int *)pz_malloc(c, 6 * (size_t)mesh->nnode + 1,
+                                   sizeof(int));
+    eo = (fe_shell_out *)pz_malloc(c, 1, sizeof(fe_shell_out));
+    if (!S->elem_section || !ptop || !pbot || !active || !fixed ||
+        !S->node_dof || !eo) {
+        st = PZ_ERR_NOMEM;
+        goto done;
+    }
+    for (e = 0; e < mesh->nelem; e++) S->elem_section[e] = ptop[e] =
+                                                        pbot[e] = -1;
+
+    /* sections -> elements */
+    for (k = 0; k < md->nsection; k++) {
+        const fe_section_def *s = &md->section[k];
+        const fe_group *g = need_group(c, mesh, s->group, s->name, &st);
+        int j;
+        if (g == NULL) goto done;
+        if (s->nply > maxply) maxply = s->nply;
+        if (s->nply <= 0) {
+            st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: no layers", s->name);
+            goto done;
+        }
+        for (j = 0; j < s->nply; j++)
+            if (!(s->ply[j].thickness > 0)) {
+                st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: layer %d: thickness %g "
+                              "must be > 0", s->name, j + 1,
+                              s->ply[j].thickness);
+                goto done;
+            }
+        if (g->dim != 2) {
+            st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: group '%s' is not a surface "
+                          "group", s->name, s->group);
+            goto done;
+        }
+        for (j = 0; j < g->nelem; j++) {
+            int el = g->elem[j];
+            if (S->elem_section[el] >= 0) {
+                st = PZ_ERROR(c, PZ_ERR_INPUT, "%s:%d: element %lld is in "
+                              "two sections, %s and %s", mesh->path,
+                              mesh->eline[el], (long long)mesh->etag[el],
+                              md->section[S->elem_section[el]].name,
+                              s->name);
+                goto done;
+            }
+            S->elem_section[el] = k;
+        }
+    }
+    if (md->nsection == 0) {
+        st = PZ_ERROR(c, PZ_ERR_INPUT, "the model has no sections");
+        goto done;
+    }
+    /* patches -> element faces */
+    for (k = 0; k < md->npatch; k++) {
+        const fe_patch_def *p = &md->patch[k];
+        const fe_group *g = need_group(c, mesh, p->group, p->name, &st);
+        int j;
+        if (g == NULL) goto done;
+        if (g->dim != 2 || g->nelem == 0) {
+            st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: group '%s' has no surface "
+                          "elements (an empty patch)", p->name, p->group);
+            goto done;
+        }
+        if (p->mat == NULL || p->mat->type != FE_MAT_PIEZO) {
+            st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: the material is not "
+                          "piezoelectric", p->name);
+            goto done;
+        }
+        if (!(p->thickness > 0)) {
+            st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: thickness %g must be > 0",
+                          p->name, p->thickness);
+            goto done;
+        }
+        for (j = 0; j < g->nelem; j++) {
+            int el = g->elem[j], *slot;
+            if (S->elem_section[el] < 0) {
+                st = PZ_ERROR(c, PZ_ERR_INPUT, "%s:%d: %s: element %lld "
+                              "belongs to no section", mesh->path,
+                              mesh->eline[el], p->name,
+                              (long long)mesh->etag[el]);
+                goto done;
+            }
+            slot = p->side == FE_SIDE_BOTTOM ? &pbot[el] : &ptop[el];
+            if (*slot >= 0) {
+                st = PZ_ERROR(c, PZ_ERR_INPUT, "%s:%d: patches %s and %s "
+                              "overlap on the %s face of element %lld",
+                              mesh->path, mesh->eline[el],
+                              md->patch[*slot].name, p->name,
+                              p->side == FE_SIDE_BOTTOM ? "bottom" : "top",
+                              (long long)mesh->etag[el]);
+                goto done;
+            }
+            *slot = k;
+        }
+    }
+    /* active nodes, supports, DOF numbering */
+    for (e = 0; e < mesh->nelem; e++) {
+        if (S->elem_section[e] < 0) continue;
+        for (i = mesh->eptr[e]; i < mesh->eptr[e + 1]; i++)
+            active[mesh->enode[i]] = 1;
+    }
+    for (k = 0; k < md->nsupport; k++) {
+        const fe_support_def *sp = &md->support[k];
+        const fe_group *g = need_group(c, mesh, sp->group, sp->name, &st);
+        int j;
+        if (g == NULL) goto done;
+        for (j = 0; j < g->nnode; j++) {
+            if (!active[g->node[j]]) {
+                st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: node %lld of group '%s' "
+                              "is not a node of the shell", sp->name,
+                              (long long)mesh->ntag[g->node[j]], sp->group);
+                goto done;
+            }
+            fixed[g->node[j]] |= sp->fix;
+        }
+    }
+    for (i = 0; i < mesh->nnode; i++)
+        for (k = 0; k < 6; k++)
+            S->node_dof[6 * i + k] =
+                active[i] && !(fixed[i] & (1u << k)) ? n++ : -1;
+    S->n = n;
+    S->dof_tag = (int64_t *)pz_malloc(c, (size_t)n + 1, sizeof(int64_t));
+    S->dof_comp = (int *)pz_malloc(c, (size_t)n + 1, sizeof(int));
+    lay = (fe_layer *)pz_malloc(c, (size_t)maxply + 2, sizeof(fe_layer));
+    if (!S->dof_tag || !S->dof_comp || !lay) {
+        st = PZ_ERR_NOMEM;
+        goto done;
+    }
+    for (i = 0; i < mesh->nnode; i++)
+        for (k = 0; k < 6; k++) {
+            int d = S->node_dof[6 * i + k];
+            if (d < 0) continue;
+            S->dof_tag[d] = mesh->ntag[i];
+            S->dof_comp[d] = k + 1;
+        }
+    S->npatch = md->npatch;
+    S->cap = (double *)pz_calloc(c, (size_t)md->npatch + 1, sizeof(double));
+    S->patch_area = (double *)pz_calloc(c, (size_t)md->npatch + 1,
+                                        sizeof(double));
+    if (!S->cap || !S->patch_area) { st = PZ_ERR_NOMEM; goto done; }
+
+    /* the element loop */
+    {
+        int64_t est = 0;
+        for (e = 0; e < mesh->nelem; e++)
+            if (S->elem_section[e] >= 0)
+                est += mesh->etype[e] == FE_QUAD4 ? 300 : 171;
+        st = trip_reserve(c, &tK, est + 16);
+        if (!st) st = trip_reserve(c, &tM, est + 16);
+        if (st) goto done;
+    }
+    for (e = 0; e < mesh->nelem; e++) {
+        fe_shell_in in;
+        int sec = S->elem_section[e], nv, gd[24], a, b, side;
+        if (sec < 0) continue;
+        make_input(mesh, md, e, sec, ptop[e], pbot[e], drill, lay, &in);
+        if (fe_shell_element(c, &in, eo) != PZ_OK) {
+            st = elem_error(c, mesh, e, md->section[sec].name);
+            goto done;
+        }
+        S->nelem++;
+        nv = mesh->eptr[e + 1] - mesh->eptr[e];
+        for (a = 0; a < nv; a++)
+            for (k = 0; k < 6; k++)
+                gd[6 * a + k] =
+                    S->node_dof[6 * mesh->enode[mesh->eptr[e] + a] + k];
+        for (b = 0; b < 6 * nv; b++) {
+            if (gd[b] < 0) continue;
+            for (a = 0; a < 6 * nv; a++) {
+                size_t ab = (size_t)a + (size_t)eo->ndof * (size_t)b;
+                if (gd[a] < gd[b]) continue;         /* lower triangle */
+                if (eo->K[ab] != 0.0) {
+                    st = trip_add(c, &tK, gd[a], gd[b], eo->K[ab]);
+                    if (st) goto done;
+                }
+                if (eo->M[ab] != 0.0) {
+                    st = trip_add(c, &tM, gd[a], gd[b], eo->M[ab]);
+                    if (st) goto done;
+                }
+            }
+        }
+        for (a = 0; a < nv; a++)
+            for (b = 0; b < nv; b++)
+                S->mass += eo->M[(size_t)(6 * a) +
+                                 (size_t)eo->ndof * (size_t)(6 * b)];
+        S->area += eo->area;
+        for (side = 0; side < 2; side++) {
+            int p = side == 0 ? ptop[e] : pbot[e];
+            if (p < 0) continue;
+            S->cap[p] += eo->cap[side];
+            S->patch_area[p] += eo->area;
+            for (a = 0; a < 6 * nv; a++) {
+                if (gd[a] < 0 || eo->kuv[side][a] == 0.0) continue;
+                st = trip_add(c, &tP, gd[a], p, eo->kuv[side][a]);
+                if (st) goto done;
+            }
+        }
+    }
+    /* springs to ground */
+    for (k = 0; k < md->nsupport; k++) {
+        const fe_support_def *sp = &md->support[k];
+        const fe_group *g = fe_mesh_group(mesh, sp->group);
+        int j, q;
+        for (j = 0; j < g->nnode; j++)
+            for (q = 0; q < 6; q++) {
+                int d = S->node_dof[6 * g->node[j] + q];
+                if (sp->spring[q] < 0 || !isfinite(sp->spring[q])) {
+                    st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: spring %g must be "
+                                  ">= 0", sp->name, sp->spring[q]);
+                    goto done;
+                }
+                if (d < 0 || sp->spring[q] == 0) continue;
+                st = trip_add(c, &tK, d, d, sp->spring[q]);
+                if (st) goto done;
+            }
+    }
+    /* patch coupling */
+    st = trip_compress(c, &tP, n, md->npatch, 0, &S->Kuv);
+    if (st) goto done;
+    tA.n = 0;
+    for (k = 0; k < md->npatch; k++) {
+        int64_t q;
+        if (!(S->cap[k] > 0)) {
+            st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: the patch has no area",
+                          md->patch[k].name);
+            goto done;
+        }
+        for (q = S->Kuv->p[k]; q < S->Kuv->p[k + 1]; q++) {
+            st = trip_add(c, &tA, k, S->Kuv->i[q], S->Kuv->x[q] / S->cap[k]);
+            if (st) goto done;
+        }
+    }
+    st = trip_compress(c, &tA, md->npatch, n, 0, &S->Cy_patch);
+    if (st) goto done;
+    st = pz_sparse_new(c, n, md->npatch, S->Kuv->p[md->npatch], 0,
+                       &S->Bu_patch);
+    if (st) goto done;
+    memcpy(S->Bu_patch->p, S->Kuv->p, (size_t)(md->npatch + 1) *
+           sizeof(int64_t));
+    for (k = 0; k < S->Kuv->p[md->npatch]; k++) {
+        S->Bu_patch->i[k] = S->Kuv->i[k];
+        S->Bu_patch->x[k] = -S->Kuv->x[k];
+    }
+    /* channels */
+    kv = (double *)pz_calloc(c, (size_t)n + 1, sizeof(double));
+    pch = (int *)pz_malloc(c, (size_t)md->npatch + 1, sizeof(int));
+    if (kv == NULL || pch == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    for (k = 0; k < md->npatch; k++) pch[k] = -1;
+    {
+        trip tB = {0, 0, NULL, NULL, NULL}, tC = {0, 0, NULL, NULL, NULL};
+        int ia = 0, is = 0;
+        for (k = 0; k < md->nchannel && !st; k++) {
+            const fe_channel_def *ch = &md->channel[k];
+            double cap = 0;
+            int j, q;
+            if (ch->npatch <= 0) {
+                st = PZ_ERROR(c, PZ_ERR_INPUT, "channels.%s: no patches",
+                              ch->name);
+                break;
+            }
+            for (j = 0; j < ch->npatch && !st; j++) {
+                int p = ch->patch[j];
+                int64_t r;
+                if (p < 0 || p >= md->npatch) {
+                    st = PZ_ERROR(c, PZ_ERR_INTERNAL, "channel %s: patch %d",
+                                  ch->name, p);
+                    break;
+                }
+                if (pch[p] >= 0) {
+                    st = PZ_ERROR(c, PZ_ERR_INPUT, "channels.%s: patch %s is "
+                                  "already wired to channel %s", ch->name,
+                                  md->patch[p].name,
+                                  md->channel[pch[p]].name);
+                    break;
+                }
+                pch[p] = k;
+                cap += S->cap[p];
+                for (r = S->Kuv->p[p]; r < S->Kuv->p[p + 1]; r++)
+                    kv[S->Kuv->i[r]] += S->Kuv->x[r];
+            }
+            if (st) break;
+            for (q = 0; q < n && !st; q++) {
+                if (kv[q] == 0.0) continue;
+                if (ch->role == FE_ACTUATOR)
+                    st = trip_add(c, &tB, q, ia, -kv[q]);   /* Bu = -k   */
+                else if (ch->output == FE_OUT_CHARGE)
+                    st = trip_add(c, &tC, is, q, -kv[q]);   /* Q = -k'q  */
+                else
+                    st = trip_add(c, &tC, is, q, kv[q] / cap); /* V = k'q/C */
+            }
+            if (!st && ch->role == FE_SENSOR && ch->output == FE_OUT_VOLTAGE) {
+                /* open circuit: condensed stiffening k k' / C */
+                int *nz = NULL, nnz = 0, a, b;
+                nz = (int *)pz_malloc(c, (size_t)n + 1, sizeof(int));
+                if (nz == NULL) st = PZ_ERR_NOMEM;
+                for (q = 0; q < n && !st; q++)
+                    if (kv[q] != 0.0) nz[nnz++] = q;
+                for (b = 0; b < nnz && !st; b++)
+                    for (a = b; a < nnz && !st; a++)
+                        st = trip_add(c, &tK, nz[a], nz[b],
+                                      kv[nz[a]] * kv[nz[b]] / cap);
+                pz_free(c, nz);
+            }
+            for (q = 0; q < n; q++) kv[q] = 0;
+            if (ch->role == FE_ACTUATOR) ia++;
+            else is++;
+        }
+        if (!st) {
+            S->nact = ia;
+            S->nsens = is;
+            st = trip_compress(c, &tB, n, ia, 0, &S->Bu);
+        }
+        if (!st) st = trip_compress(c, &tC, is, n, 0, &S->Cy);
+        trip_free(c, &tB);
+        trip_free(c, &tC);
+        if (st) goto done;
+    }
+    /* shaker and measurement points */
+    for (i = 0; i < 2; i++) {
+        const fe_point_def *pt = i == 0 ? md->shaker : md->meas;
+        int np = i == 0 ? md->nshaker : md->nmeas;
+        trip tW = {0, 0, NULL, NULL, NULL};
+        for (k = 0; k < np && !st; k++) {
+            const fe_group *g;
+            double dn = sqrt(pt[k].dir[0] * pt[k].dir[0] +
+                             pt[k].dir[1] * pt[k].dir[1] +
+                             pt[k].dir[2] * pt[k].dir[2]);
+            int q;
+            snprintf(who, sizeof(who), "%s", pt[k].name);
+            g = need_group(c, mesh, pt[k].group, who, &st);
+            if (g == NULL) break;
+            if (g->nnode != 1 || !active[g->node[0]]) {
+                st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: group '%s' must be one "
+                              "node of the shell (it has %d node%s%s)", who,
+                              pt[k].group, g->nnode, g->nnode == 1 ? "" : "s",
+                              g->nnode == 1 ? ", not on the shell" : "");
+                break;
+            }
+            if (!(dn > 0) || !isfinite(dn)) {
+                st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: direction must be a "
+                              "nonzero vector", who);
+                break;
+            }
+            for (q = 0; q < 3 && !st; q++) {
+                int d = S->node_dof[6 * g->node[0] + q];
+                if (d < 0 || pt[k].dir[q] == 0) continue;
+                st = i == 0 ? trip_add(c, &tW, d, k, pt[k].dir[q] / dn)
+                            : trip_add(c, &tW, k, d, pt[k].dir[q] / dn);
+            }
+        }
+        if (!st) {
+            if (i == 0) {
+                S->nshaker = np;
+                st = trip_compress(c, &tW, n, np, 0, &S->Ew);
+            } else {
+                S->nmeas = np;
+                st = trip_compress(c, &tW, np, n, 0, &S->Cm);
+            }
+        }
+        trip_free(c, &tW);
+        if (st) goto done;
+    }
+    /* compress K and M */
+    st = trip_compress(c, &tK, n, n, 1, &S->K);
+    trip_free(c, &tK);
+    if (!st) st = trip_compress(c, &tM, n, n, 1, &S->M);
+    trip_free(c, &tM);
+    if (st) goto done;
+    if (md->rayleigh) {
+        cholmod_common cm;
+        cholmod_sparse vK, vM, *D;
+        double al[2] = {md->alpha, 0}, be[2] = {md->beta, 0};
+        int64_t nnz;
+        cm_start(c, &cm);
+        cm_view(S->K, &vK);
+        cm_view(S->M, &vM);
+        D = cholmod_l_add(&vM, &vK, al, be, 1, 1, &cm);
+        if (D == NULL) {
+            st = PZ_ERROR(c, cm.status == CHOLMOD_OUT_OF_MEMORY
+                                 ? PZ_ERR_NOMEM : PZ_ERR_NUMERIC,
+                          "cholmod_l_add failed (status %d)", cm.status);
+        } else {
+            nnz = ((int64_t *)D->p)[n];
+            st = pz_sparse_new(c, n, n, nnz, 1, &S->Dd);
+            if (!st) {
+                memcpy(S->Dd->p, D->p, (size_t)(n + 1) * sizeof(int64_t));
+                memcpy(S->Dd->i, D->i, (size_t)nnz * sizeof(int64_t));
+                memcpy(S->Dd->x, D->x, (size_t)nnz * sizeof(double));
+            }
+        }
+        cholmod_l_free_sparse(&D, &cm);
+        cholmod_l_finish(&cm);
+        if (st) goto done;
+    }
+    *out = S;
+    S = NULL;
+done:
+    trip_free(c, &tK);
+    trip_free(c, &tM);
+    trip_free(c, &tP);
+    trip_free(c, &tA);
+    pz_free(c, ptop);
+    pz_free(c, pbot);
+    pz_free(c, active);
+    pz_free(c, fixed);
+    pz_free(c, lay);
+    pz_free(c, kv);
+    pz_free(c, pch);
+    pz_free(c, eo);
+    fe_system_free(c, &S);
+    return st;
+}
+
+void fe_system_free(pz_ctx *c, fe_system **sys)
+{
+    fe_system *S;
+    if (sys == NULL || *sys == NULL) return;
+    S = *sys;
+    pz_free(c, S->node_dof);
+    pz_free(c, S->dof_tag);
+    pz_free(c, S->dof_comp);
+    pz_free(c, S->elem_section);
+    pz_sparse_free(c, &S->K);
+    pz_sparse_free(c, &S->M);
+    pz_sparse_free(c, &S->Dd);
+    pz_sparse_free(c, &S->Kuv);
+    pz_sparse_free(c, &S->Bu_patch);
+    pz_sparse_free(c, &S->Cy_patch);
+    pz_free(c, S->cap);
+    pz_free(c, S->patch_area);
+    pz_sparse_free(c, &S->Bu);
+    pz_sparse_free(c, &S->Cy);
+    pz_sparse_free(c, &S->Ew);
+    pz_sparse_free(c, &S->Cm);
+    pz_free(c, S);
+    *sys = NULL;
+}
+
+/* ---- solves ---------------------------------------------------------- */
+
+/* 1-norm of a symmetric-lower CSC (max column sum of |A|). */
+static double sym_norm1(const pz_sparse *A, double *work)
+{
+    int64_t q;
+    int j;
+    double mx = 0;
+    for (j = 0; j < A->n; j++) work[j] = 0;
+    for (j = 0; j < A->n; j++)
+        for (q = A->p[j]; q < A->p[j + 1]; q++) {
+            work[j] += fabs(A->x[q]);
+            if (A->i[q] != j) work[A->i[q]] += fabs(A->x[q]);
+        }
+    for (j = 0; j < A->n; j++) mx = fmax(mx, work[j]);
+    return mx;
+}
+
+static double vnorm(int n, const double *x)
+{
+    double s = 0;
+    int k;
+    for (k = 0; k < n; k++) s += x[k] * x[k];
+    return sqrt(s);
+}
+
+/* Factor K and solve K x = b; *growth = ||K||_1 ||x|| / ||b||. */
+static int factor_solve(pz_ctx *c, const fe_system *sys, const double *b,
+                        double *x, double *growth)
+{
+    cholmod_common cm;
+    cholmod_sparse vK;
+    cholmod_factor *L = NULL;
+    cholmod_dense B, *X = NULL;
+    double *work = NULL;
+    int st = PZ_OK, n = sys->n;
+    cm_start(c, &cm);
+    cm_view(sys->K, &vK);
+    memset(&B, 0, sizeof(B));
+    B.nrow = (size_t)n;
+    B.ncol = 1;
+    B.nzmax = (size_t)n;
+    B.d = (size_t)n;
+    B.x = (void *)b;
+    B.xtype = CHOLMOD_REAL;
+    B.dtype = CHOLMOD_DOUBLE;
+    L = cholmod_l_analyze(&vK, &cm);
+    if (L == NULL) {
+        st = PZ_ERROR(c, cm.status == CHOLMOD_OUT_OF_MEMORY ? PZ_ERR_NOMEM
+                                                           : PZ_ERR_NUMERIC,
+                      "cholmod_l_analyze failed (status %d)", cm.status);
+        goto done;
+    }
+    cholmod_l_factorize(&vK, L, &cm);
+    if (cm.status == CHOLMOD_NOT_POSDEF) {
+        st = PZ_ERROR(c, PZ_ERR_INPUT, "K is not positive definite (column "
+                      "%ld of %d): the model has a rigid-body or mechanism "
+                      "mode, supports do not hold it (declare the case free,"
+                      " or add supports)", (long)L->minor, n);
+        goto done;
+    }
+    if (cm.status != CHOLMOD_OK) {
+        st = PZ_ERROR(c, cm.status == CHOLMOD_OUT_OF_MEMORY ? PZ_ERR_NOMEM
+                                                           : PZ_ERR_NUMERIC,
+                      "cholmod_l_factorize failed (status %d)", cm.status);
+        goto done;
+    }
+    X = cholmod_l_solve(CHOLMOD_A, L, &B, &cm);
+    if (X == NULL) {
+        st = PZ_ERROR(c, cm.status == CHOLMOD_OUT_OF_MEMORY ? PZ_ERR_NOMEM
+                                                           : PZ_ERR_NUMERIC,
+                      "cholmod_l_solve failed (status %d)", cm.status);
+        goto done;
+    }
+    memcpy(x, X->x, (size_t)n * sizeof(double));
+    work = (double *)pz_malloc(c, (size_t)n + 1, sizeof(double));
+    if (work == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    *growth = sym_norm1(sys->K, work) * vnorm(n, x) /
+              fmax(vnorm(n, b), 1e-300);
+done:
+    pz_free(c, work);
+    cholmod_l_free_dense(&X, &cm);
+    cholmod_l_free_factor(&L, &cm);
+    cholmod_l_finish(&cm);
+    return st;
+}
+
+int fe_system_check_supported(pz_ctx *c, const fe_system *sys)
+{
+    double *b = NULL, *x = NULL, growth = 0;
+    int st, k;
+    uint64_t s = 0x9E3779B97F4A7C15ULL;
+    if (sys->n == 0)
+        return PZ_ERROR(c, PZ_ERR_INPUT, "the model has no free DOFs");
+    b = (double *)pz_malloc(c, (size_t)sys->n, sizeof(double));
+    x = (double *)pz_malloc(c, (size_t)sys->n, sizeof(double));
+    if (b == NULL || x == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    for (k = 0; k < sys->n; k++) {           /* xorshift: deterministic */
+        s ^= s << 13; s ^= s >> 7; s ^= s << 17;
+        b[k] = (double)(s >> 11) / 9007199254740992.0 - 0.5;
+    }
+    st = factor_solve(c, sys, b, x, &growth);
+    if (!st && !(growth < 1e13))
+        st = PZ_ERROR(c, PZ_ERR_INPUT, "K is singular to working precision "
+                      "(growth %.3g): the model has a rigid-body or "
+                      "mechanism mode, supports do not hold it (declare the "
+                      "case free, or add supports)", growth);
+done:
+    pz_free(c, b);
+    pz_free(c, x);
+    return st;
+}
+
+int fe_static_solve(pz_ctx *c, const fe_system *sys, const double *f,
+                    double *u)
+{
+    double growth, *r = NULL, *work = NULL, res;
+    int st, k;
+    st = factor_solve(c, sys, f, u, &growth);
+    if (st) return st;
+    r = (double *)pz_calloc(c, (size_t)sys->n + 1, sizeof(double));
+    work = (double *)pz_malloc(c, (size_t)sys->n + 1, sizeof(double));
+    if (r == NULL || work == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    pz_sparse_gaxpy(sys->K, u, r);                 /* r = K u */
+    for (k = 0; k < sys->n; k++) r[k] -= f[k];
+    res = vnorm(sys->n, r) / (sym_norm1(sys->K, work) * vnorm(sys->n, u) +
+                              vnorm(sys->n, f) + 1e-300);
+    if (!(res < 1e-8))
+        st = PZ_ERROR(c, PZ_ERR_NUMERIC, "static solve: scaled residual "
+                      "%.3g >= 1e-8 (growth %.3g)", res, growth);
+done:
+    pz_free(c, r);
+    pz_free(c, work);
+    return st;
+}
+
+/* ---- loads ----------------------------------------------------------- */
+
+int fe_load_area(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
+                 const fe_system *sys, const char *group, double q,
+                 const double dir[3], double *f)
+{
+    const fe_group *g = NULL;
+    fe_layer *lay = NULL;
+    fe_shell_out *eo = NULL;
+    double dn = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+    int st = PZ_OK, j, maxply = 0, k, ne;
+    if (!(dn > 0))
+        return PZ_ERROR(c, PZ_ERR_INPUT, "area load: zero direction");
+    if (group != NULL) {
+        g = need_group(c, mesh, group, "area load", &st);
+        if (g == NULL) return st;
+    }
+    for (k = 0; k < md->nsection; k++)
+        if (md->section[k].nply > maxply) maxply = md->section[k].nply;
+    lay = (fe_layer *)pz_malloc(c, (size_t)maxply + 2, sizeof(fe_layer));
+    eo = (fe_shell_out *)pz_malloc(c, 1, sizeof(fe_shell_out));
+    if (lay == NULL || eo == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    ne = g ? g->nelem : mesh->nelem;
+    for (j = 0; j < ne; j++) {
+        int e = g ? g->elem[j] : j, a, b, sec = sys->elem_section[e];
+        fe_shell_in in;
+        if (sec < 0) continue;
+        make_input(mesh, md, e, sec, -1, -1, 1e-3, lay, &in);
+        if (fe_shell_element(c, &in, eo) != PZ_OK) {
+            st = elem_error(c, mesh, e, md->section[sec].name);
+            goto done;
+        }
+        for (a = 0; a < mesh->eptr[e + 1] - mesh->eptr[e]; a++)
+            for (b = 0; b < 3; b++) {
+                int d = sys->node_dof[6 * mesh->enode[mesh->eptr[e] + a] + b];
+                if (d >= 0) f[d] += q * eo->wnode[a] * dir[b] / dn;
+            }
+    }
+done:
+    pz_free(c, lay);
+    pz_free(c, eo);
+    return st;
+}
+
+int fe_load_point(pz_ctx *c, const fe_system *sys, int node,
+                  const double F[3], double *f)
+{
+    int b;
+    if (node < 0 || node >= sys->nnode)
+        return PZ_ERROR(c, PZ_ERR_INTERNAL, "node %d out of range", node);
+    for (b = 0; b < 3; b++) {
+        int d = sys->node_dof[6 * node + b];
+        if (d >= 0) f[d] += F[b];
+    }
+    return PZ_OK;
+}
+
+int fe_load_patch_voltage(pz_ctx *c, const fe_system *sys, int patch,
+                          double V, double *f)
+{
+    int64_t q;
+    if (patch < 0 || patch >= sys->npatch)
+        return PZ_ERROR(c, PZ_ERR_INTERNAL, "patch %d out of range", patch);
+    for (q = sys->Bu_patch->p[patch]; q < sys->Bu_patch->p[patch + 1]; q++)
+        f[sys->Bu_patch->i[q]] += V * sys->Bu_patch->x[q];
+    return PZ_OK;
+}
+
+double fe_system_value(const fe_system *sys, const double *u, int node,
+                       int comp)
+{
+    int d = sys->node_dof[6 * node + comp];
+    return d >= 0 ? u[d] : 0.0;
+}
