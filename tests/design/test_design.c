@@ -369,6 +369,28 @@ static void test_mimo_and_multiplicity(void **state)
     check_rejection(c, &s, d, 1.02);
     dsn_design_free(c, &d);
     pz_ctx_clear(c);
+    /* MIMO companion form: (2.4) replicated per output (2.5) */
+    {
+        static const double f13[2] = {9.573, 31.439};
+        opts_paper(&o);
+        o.actuators = acts; o.nact = 2;
+        o.sensors = sens; o.nsens = 2;
+        o.freq_hz = f13; o.ntones = 2;
+        o.form = DSN_IM_COMPANION;
+        st = dsn_design_run(c, &s.m, &o, &d);
+        if (st < 0) print_error("%s\n", c->msg);
+        assert_true(st >= 0);
+        assert_int_equal(d->im->Phi_a->n, 8);
+        /* the two 4x4 companion blocks are equal, the off blocks zero */
+        assert_true(PZ_AT(d->im->Phi_a, 4, 4) == PZ_AT(d->im->Phi_a, 0, 0));
+        assert_true(PZ_AT(d->im->Phi_a, 7, 4) == PZ_AT(d->im->Phi_a, 3, 0));
+        assert_true(PZ_AT(d->im->Phi_a, 4, 0) == 0.0);
+        assert_true(PZ_AT(d->im->Gamma_a, 5, 1) == PZ_AT(d->im->Gamma_a, 1, 0));
+        assert_true(PZ_AT(d->im->Gamma_a, 5, 0) == 0.0);
+        check_rejection(c, &s, d, 1.0);
+        dsn_design_free(c, &d);
+        pz_ctx_clear(c);
+    }
     /* a tone of multiplicity 2 (rotation cascade, (z^2 - 2cz + 1)^2) */
     opts_paper(&o);
     o.freq_hz = f1; o.ntones = 1; o.mult = m2;
