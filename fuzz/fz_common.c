@@ -35,6 +35,8 @@ static int fz_known(const char *report)
     return 0;
 }
 
+long fz_known_hits;
+
 void fz_fail(const char *fmt, ...)
 {
     static int said;
@@ -44,7 +46,8 @@ void fz_fail(const char *fmt, ...)
     vsnprintf(report, sizeof(report), fmt, ap);
     va_end(ap);
     if (fz_known(report)) {
-        if (!said++) fprintf(stderr, "fuzz: known bug (FZ_KNOWN): %s\n",
+        fz_known_hits++;
+        if (!said++ && getenv("FZ_QUIET") == NULL) fprintf(stderr, "fuzz: known bug (FZ_KNOWN): %s\n",
                              report);
         return;
     }

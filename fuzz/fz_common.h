@@ -54,6 +54,10 @@ void fz_fail(const char *fmt, ...)
 #endif
     ;
 
+/* Breaches matched by FZ_KNOWN so far (the replay test uses it to check
+ * that a reproducer of an open bug still shows it). */
+extern long fz_known_hits;
+
 /* A private scratch folder for this process (created on first use under
  * $PZ_TEST_TMP, else $TMPDIR, else /tmp; removed at exit).  The returned
  * string is static. */

@@ -7,7 +7,8 @@
 #   FUZZ_TARGETS="yaml case" scripts/fuzz.sh   some targets only
 #   FUZZ_MINIMIZE=1 scripts/fuzz.sh    also re-minimize each kept corpus
 #   FUZZ_FLAGS="-timeout=30" ...       more libFuzzer flags (they win)
-#   FZ_KNOWN="words|..." ...           get past known bugs (fz_common.c)
+#   FZ_KNOWN="words|..." ...           tolerate these breaches (default: the
+#                                      open bugs of fuzz/regressions/known.txt)
 #   make fuzz FUZZ_SECONDS=600
 #
 # Each run starts from the kept corpus fuzz/corpus/<target>/ (plus its
@@ -90,12 +91,21 @@ for t in $targets; do
     [ -f "fuzz/dict/$t.dict" ] && dict=(-dict="fuzz/dict/$t.dict")
     # shellcheck disable=SC2206
     extra=(${FUZZ_FLAGS:-})
+    # open bugs (fuzz/regressions/known.txt) are tolerated, so that the run
+    # goes on to new ones; an allocation bug needs the harness's own check
+    # rather than libFuzzer's malloc limit
+    known=$(awk -F'|' -v t="$t/" 'index($0, t) == 1 { sub(/^[^|]*\| */, ""); printf "%s%s", sep, $0; sep="|" }' fuzz/regressions/known.txt 2>/dev/null || true)
+    asan=$ASAN_OPTIONS
+    alloc=()
+    case $known in *"allocates what the file claims"*)
+        alloc=(-malloc_limit_mb=65536); asan=$asan:allocator_may_return_null=1;; esac
     start=$(date +%s)
     result=ok
-    if ! "$exe" -max_total_time="$secs" -rss_limit_mb=2048 \
+    if ! FZ_KNOWN=${FZ_KNOWN:-$known} ASAN_OPTIONS=$asan "$exe" \
+            -max_total_time="$secs" -rss_limit_mb=2048 \
             -malloc_limit_mb=1024 -timeout=10 -print_final_stats=1 \
-            -artifact_prefix="$art/" "${dict[@]}" "${extra[@]}" "$new" "$corpus" \
-            > "$log" 2>&1; then
+            -artifact_prefix="$art/" "${dict[@]}" "${alloc[@]}" "${extra[@]}" \
+            "$new" "$corpus" > "$log" 2>&1; then
         result=CRASH
         failed="$failed $t"
     fi
@@ -104,15 +114,17 @@ for t in $targets; do
     execs=${execs:-0}
     # keep the new inputs that add coverage
     if [ -n "$(ls -A "$new")" ]; then
-        "$exe" -merge=1 -rss_limit_mb=2048 -malloc_limit_mb=1024 -timeout=10 \
-            "$corpus" "$new" >> "$log" 2>&1 || true
+        FZ_KNOWN=${FZ_KNOWN:-$known} ASAN_OPTIONS=$asan "$exe" -merge=1 \
+            -rss_limit_mb=2048 -malloc_limit_mb=1024 -timeout=10 \
+            "${alloc[@]}" "$corpus" "$new" >> "$log" 2>&1 || true
         rm -rf "$new"
     fi
     if [ "${FUZZ_MINIMIZE:-0}" = 1 ]; then
         min=$bdir/min/$t
         rm -rf "$min" && mkdir -p "$min"
-        if "$exe" -merge=1 -rss_limit_mb=2048 -malloc_limit_mb=1024 \
-                -timeout=10 "$min" "$corpus" >> "$log" 2>&1; then
+        if FZ_KNOWN=${FZ_KNOWN:-$known} ASAN_OPTIONS=$asan "$exe" -merge=1 \
+                -rss_limit_mb=2048 -malloc_limit_mb=1024 -timeout=10 \
+                "${alloc[@]}" "$min" "$corpus" >> "$log" 2>&1; then
             rm -rf "$corpus" && mv "$min" "$corpus"
         fi
     fi

@@ -1,0 +1,2 @@
+design:
+  R: !!float 10

@@ -1,0 +1,3 @@
+name: tiny
+desing:
+  T: 1.0e-3

@@ -1,0 +1,5 @@
+name: tiny
+design:
+  T: 1.0e-3
+  actuators: [A2R]
+  frequencies: [9.573]

@@ -1,0 +1,6 @@
+name: tiny
+design:
+  T: 1.0e-3
+  actuators: [A9X]
+  sensors: [S2L]
+  frequencies: [9.573]

@@ -1,0 +1,6 @@
+name: tiny
+design:
+  T: fast
+  actuators: [A2R]
+  sensors: [S2L]
+  frequencies: [9.573]
