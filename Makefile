@@ -62,7 +62,7 @@ bench: build
 	else echo "make bench: no benchmark is built yet (issues 3-7)"; exit 2; fi
 
 fuzz:
-	@echo "make fuzz: the fuzz targets are not built yet (issue 9)"; exit 2
+	FUZZ_SECONDS=$(or $(FUZZ_SECONDS),60) scripts/fuzz.sh
 
 clean:
 	rm -rf $(BUILD) $(ASAN)
