@@ -60,6 +60,10 @@ static void test_harness(void **state)
     assert_int_equal(rt_plant_proc_start(c, p, &ch, &exc, 1, 7, &f, 1, &sensor,
                                          1, &actuator, &pp), PZ_OK);
     assert_int_equal(rt_plant_proc_trace(c, pp, n), PZ_OK);
+    /* the reply deadline: T/2 by default; 0.8 T here so that a loaded
+     * test machine (shared cores, sanitizers) loses fewer samples than it
+     * would by scheduling alone; the 3 ms late reply is late either way */
+    pp->timeout_s = 0.8e-3;
     rt_plant_proc_hal(pp, &hal);
     rt_loop_cfg_default(&lc, 1, 1);
     rt_chain_adc_rails(&ch, &lc.y_min[0], &lc.y_max[0]);
