@@ -237,12 +237,169 @@ static void test_load_errors(void **state)
     assert_null(g);
 }
 
+/* The nominal case with the generated code itself: plant = design model,
+ * ideal signal chain (no quantization, no noise), three tones of 1 N; the
+ * tone amplitudes at S2L over the last second, 12 s after switch-on, fall
+ * below 1e-3 of the uncontrolled ones (why 12 s: test_sim.c) -- for the
+ * double and the fixed 32/32 builds. */
+static void tones_ls(const rt_sim_log *log, long k0, long k1, double amp[3])
+{
+    static const double f[3] = {9.573, 23.333, 31.439};
+    double G[36], r[6];
+    int i, j, t;
+    long k;
+    memset(G, 0, sizeof G);
+    memset(r, 0, sizeof r);
+    for (k = k0; k < k1; k++) {          /* normal equations, 6 x 6 */
+        double tt = (double)k * log->T, b[6];
+        double y = log->y[(size_t)k * (size_t)log->ny + FB];
+        for (t = 0; t < 3; t++) {
+            b[2 * t] = sin(2 * 3.14159265358979323846 * f[t] * tt);
+            b[2 * t + 1] = cos(2 * 3.14159265358979323846 * f[t] * tt);
+        }
+        for (i = 0; i < 6; i++) {
+            r[i] += b[i] * y;
+            for (j = 0; j < 6; j++) G[i * 6 + j] += b[i] * b[j];
+        }
+    }
+    for (i = 0; i < 6; i++) {            /* Gauss-Jordan (G is SPD) */
+        double piv = G[i * 6 + i];
+        for (j = 0; j < 6; j++) G[i * 6 + j] /= piv;
+        r[i] /= piv;
+        for (k = 0; k < 6; k++)
+            if (k != i) {
+                double fct = G[k * 6 + i];
+                for (j = 0; j < 6; j++) G[k * 6 + j] -= fct * G[i * 6 + j];
+                r[k] -= fct * r[i];
+            }
+    }
+    for (t = 0; t < 3; t++) amp[t] = hypot(r[2 * t], r[2 * t + 1]);
+}
+
+static void test_nominal_generated(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    rt_model *m = NULL;
+    rt_plant *p = NULL;
+    rt_excitation exc[3];
+    rt_sim_cfg cfg;
+    rt_ctrl ops;
+    rt_sim_log *off = NULL;
+    double a_off[3];
+    static const double f[3] = {9.573, 23.333, 31.439};
+    int k, t, builds[2] = {0, 2};
+    assert_int_equal(rt_model_load(c, pz_test_src("tests/data/synthetic/reduce"),
+                                   &m), PZ_OK);
+    assert_int_equal(rt_plant_new(c, m, 1e-3, 1, &p), PZ_OK);
+    rt_sim_cfg_default(&cfg);
+    rt_chain_default(&cfg.chain);
+    cfg.chain.dac_bits = 0;
+    cfg.chain.adc_bits = 0;
+    cfg.chain.noise_rms = 0.0;
+    cfg.stuck_samples = 0;
+    for (t = 0; t < 3; t++) {
+        memset(&exc[t], 0, sizeof exc[t]);
+        exc[t].kind = RT_EX_SINE;
+        exc[t].f = f[t];
+        exc[t].amplitude = 1.0;
+    }
+    cfg.exc = exc;
+    cfg.nexc = 3;
+    cfg.sensor[0] = FB;
+    cfg.actuator[0] = ACT;
+    cfg.duration = 14.0;
+    for (k = 0; k < 2; k++) {
+        rt_gen *g = emit_and_load(c, builds[k]);
+        rt_sim_log *on = NULL;
+        double a_on[3];
+        rt_gen_ops(g, &ops);
+        if (off == NULL) {
+            cfg.control_on = 1e9;
+            assert_int_equal(rt_sim_run(c, &cfg, p, &ops, &off, NULL), PZ_OK);
+            tones_ls(off, off->n - 1000, off->n, a_off);
+        }
+        cfg.control_on = 2.0;
+        assert_int_equal(rt_sim_run(c, &cfg, p, &ops, &on, NULL), PZ_OK);
+        tones_ls(on, on->n - 1000, on->n, a_on);
+        for (t = 0; t < 3; t++) {
+            print_message("%-12s tone %.3f Hz: %.3g of uncontrolled (%.4g V)\n",
+                          VARIANTS[builds[k]].name, f[t], a_on[t] / a_off[t],
+                          a_off[t]);
+            assert_true(a_on[t] < 1e-3 * a_off[t]);
+        }
+        rt_sim_log_free(c, &on);
+        rt_gen_free(c, &g);
+    }
+    rt_sim_log_free(c, &off);
+    rt_plant_free(c, &p);
+    rt_model_free(c, &m);
+}
+
+/* NaN on the sensor with the float build: the loop holds it off the
+ * generated code (safe state, u = 0), and control resumes after it. */
+static void test_nan_float_build(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    rt_model *m = NULL;
+    rt_plant *p = NULL;
+    rt_gen *g = emit_and_load(c, 1);
+    rt_excitation exc;
+    rt_inject inj = {RT_INJ_NAN, 0, 4.0, 4.3, 0.0};
+    rt_sim_cfg cfg;
+    rt_sim_log *log = NULL;
+    rt_ctrl ops;
+    rt_loop L;
+    double rec, pre;
+    long k;
+    assert_int_equal(rt_model_load(c, pz_test_src("tests/data/synthetic/reduce/truth"),
+                                   &m), PZ_OK);
+    assert_int_equal(rt_plant_new(c, m, 1e-3, 1, &p), PZ_OK);
+    rt_gen_ops(g, &ops);
+    rt_sim_cfg_default(&cfg);
+    memset(&exc, 0, sizeof exc);
+    exc.kind = RT_EX_SINE;
+    exc.f = 9.573;
+    exc.amplitude = 1.0;
+    cfg.exc = &exc;
+    cfg.nexc = 1;
+    cfg.inj = &inj;
+    cfg.ninj = 1;
+    cfg.sensor[0] = FB;
+    cfg.actuator[0] = ACT;
+    cfg.duration = 14.0;
+    cfg.control_on = 2.0;
+    assert_int_equal(rt_sim_run(c, &cfg, p, &ops, &log, &L), PZ_OK);
+    for (k = 0; k < log->n; k++) {
+        double u = log->u[(size_t)k * 6 + ACT];
+        assert_true(u == u && fabs(u) <= 200.0);
+        if (k >= 4000 && k < 4300) assert_true(u == 0.0);   /* safe: u = 0 */
+    }
+    pre = rt_log_rms(log->y, log->ny, FB, 1000, 2000);
+    rec = rt_log_rms(log->y, log->ny, FB, 12000, 14000);
+    print_message("float build, NaN for 0.3 s: flags %#x, status %#x, RMS "
+                  "[12,14) s %.3g V (before switch-on %.3g V)\n", L.flags,
+                  rt_gen_status(g), rec, pre);
+    assert_true(L.flags & RT_F_NAN);
+    assert_int_equal(L.nan_count, 300);
+    assert_false(L.safe);
+    assert_false(rt_gen_status(g) & 16u);    /* no NaN reached the code */
+    assert_true(rec < 0.05 * pre);
+    rt_sim_log_free(c, &log);
+    rt_gen_free(c, &g);
+    rt_plant_free(c, &p);
+    rt_model_free(c, &m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_vectors, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_closed_loop_builds,
+                                        pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_nominal_generated,
+                                        pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_nan_float_build,
                                         pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_load_errors, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
