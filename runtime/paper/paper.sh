@@ -127,6 +127,18 @@ R="$OUT/report.md"
         echo "  so A2R-S1R observes f2 about 28 times worse: the participation numbers"
         echo "  that explain the pair comparison.  The funnel's own layout may differ."
     fi
+    PART="$OUT/base/reduce/participation.yaml"
+    if [ -f "$PART" ]; then
+        echo
+        echo "## Participation (reduce/participation.yaml)"
+        echo
+        echo "The table that explains the pair comparison (our patch layout is our"
+        echo "own; where the paper's ordering does not hold, these numbers say why):"
+        echo
+        echo '```yaml'
+        cat "$PART"
+        echo '```'
+    fi
     echo
     echo "## Plots"
     echo
