@@ -37,7 +37,7 @@ target_link_libraries(pz_runtime_linux PUBLIC pz_runtime_host PRIVATE pz_warning
 # 20-mode truth model (not a test: run build/bin/bench_sim).
 if(TARGET pz_codegen)
   add_executable(bench_sim ${PROJECT_SOURCE_DIR}/bench/sim/bench_sim.c)
-  target_link_libraries(bench_sim PRIVATE pz_runtime_host pz_codegen pz_warnings)
+  target_link_libraries(bench_sim PRIVATE pz_runtime_host pz_runtime_linux pz_codegen pz_warnings)
   target_compile_definitions(bench_sim PRIVATE
     PZ_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
 endif()

@@ -12,6 +12,12 @@
  *
  * usage: bench_sim [SOURCE_DIR]   (default: the source tree it was built in)
  * Prints one line per arithmetic; exit 1 on a failure.
+ *
+ *        bench_sim --rt SECONDS [SOURCE_DIR]
+ * runs the Linux real-time harness instead (runtime/targets/linux: the
+ * fixed 32/32 build paced by clock_nanosleep at 1 kHz, the plant in a
+ * separate process) and prints the wake-latency histogram, overruns and
+ * lost samples.
  */
 #define _GNU_SOURCE
 #include <stdio.h>
@@ -26,6 +32,7 @@
 #include "runtime/rt_gen.h"
 #include "runtime/rt_plant.h"
 #include "runtime/rt_sim.h"
+#include "rt_linux.h"
 
 #ifndef PZ_SOURCE_DIR_DEFAULT
 #define PZ_SOURCE_DIR_DEFAULT "."
@@ -74,6 +81,83 @@ static int emit(pz_ctx *c, const char *src, int numeric, int cb, int sb,
     return st;
 }
 
+static int run_rt(const char *src, double seconds)
+{
+    char truth[4096], tmpl[] = "/tmp/bench-rt-XXXXXX", dir[4200];
+    pz_ctx c;
+    rt_model *m = NULL;
+    rt_plant *p = NULL;
+    rt_gen *g = NULL;
+    rt_plant_proc *pp = NULL;
+    rt_excitation exc;
+    rt_chain ch;
+    rt_loop_cfg lc;
+    rt_loop L;
+    rt_hal hal;
+    rt_ctrl ops;
+    rt_rt_stats st;
+    int sensor = 1, actuator = 4, b;
+    double lo, hi;
+    long n = (long)(seconds * 1000.0);
+    pz_ctx_init(&c);
+    snprintf(truth, sizeof truth, "%s/tests/data/synthetic/reduce/truth", src);
+    if (rt_model_load(&c, truth, &m) != PZ_OK
+        || rt_plant_new(&c, m, 1e-3, 1, &p) != PZ_OK || mkdtemp(tmpl) == NULL
+        || emit(&c, src, CG_NUM_FIXED, 32, 32, tmpl) != PZ_OK) {
+        fprintf(stderr, "bench_sim: %s\n", c.msg);
+        return 1;
+    }
+    snprintf(dir, sizeof dir, "%s/ctrl", tmpl);
+    if (rt_gen_load(&c, dir, "ctrl", 20.0, &g) != PZ_OK) {
+        fprintf(stderr, "bench_sim: %s\n", c.msg);
+        return 1;
+    }
+    rt_gen_ops(g, &ops);
+    rt_plant_reset(p);
+    rt_chain_default(&ch);
+    memset(&exc, 0, sizeof exc);
+    exc.kind = RT_EX_SINE;
+    exc.f = 9.573;
+    exc.amplitude = 1.0;
+    rt_excitation_prepare(&c, &exc, 0, p->h);
+    if (rt_plant_proc_start(&c, p, &ch, &exc, 1, 1, NULL, 1, &sensor, 1,
+                            &actuator, &pp) != PZ_OK) {
+        fprintf(stderr, "bench_sim: %s\n", c.msg);
+        return 1;
+    }
+    rt_plant_proc_hal(pp, &hal);
+    rt_loop_cfg_default(&lc, 1, 1);
+    rt_chain_adc_rails(&ch, &lc.y_min[0], &lc.y_max[0]);
+    rt_chain_u_limits(&ch, &lo, &hi);
+    lc.u_min[0] = lo;
+    lc.u_max[0] = hi;
+    if (rt_loop_init(&L, &lc, &hal, &ops) != 0
+        || rt_linux_run(&L, 1e-3, n, n / 5, &st) != 0) {
+        fprintf(stderr, "bench_sim: the harness failed\n");
+        return 1;
+    }
+    printf("bench_sim --rt: %ld ticks at 1 kHz in %.3f s (fixed 32/32 "
+           "generated code, plant in a separate process)\n", st.ticks,
+           st.wall_s);
+    printf("  wake latency: mean %.1f us, max %.1f us; longest tick %.1f us\n",
+           st.mean_us, st.max_us, st.work_max_us);
+    printf("  overruns %ld (deadlines missed %ld); lost replies %ld, late "
+           "replies discarded %ld; safe entries %ld; flags %#x\n",
+           st.overruns, st.missed, pp->timeouts, pp->stale, L.safe_entries,
+           L.flags);
+    printf("  latency histogram (bin: count), %g us bins:\n", st.bin_us);
+    for (b = 0; b < RT_HIST_BINS; b++)
+        if (st.hist[b] > 0)
+            printf("    %s%4.0f us: %ld\n", b == RT_HIST_BINS - 1 ? ">=" : "  ",
+                   b * st.bin_us, st.hist[b]);
+    rt_plant_proc_stop(&c, &pp);
+    rt_gen_free(&c, &g);
+    pz_rmtree(&c, tmpl);
+    rt_plant_free(&c, &p);
+    rt_model_free(&c, &m);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     static const struct { int numeric, cb, sb; const char *name; } V[] = {
@@ -87,6 +171,9 @@ int main(int argc, char **argv)
     rt_model *m = NULL;
     rt_plant *p = NULL;
     int k, rep, fail = 0;
+    if (argc > 2 && strcmp(argv[1], "--rt") == 0)
+        return run_rt(argc > 3 ? argv[3] : PZ_SOURCE_DIR_DEFAULT,
+                      atof(argv[2]));
     pz_ctx_init(&c);
     snprintf(truth, sizeof truth, "%s/tests/data/synthetic/reduce/truth", src);
     if (rt_model_load(&c, truth, &m) != PZ_OK
