@@ -24,15 +24,21 @@ static inline cg_hw cg_test_hw(void)
     return hw;
 }
 
-/* Load the synthetic design at 1 kHz (tests/data/synthetic) or 10 kHz
- * (tests/data/codegen/synthetic_10k, made by make_design.py). */
-static inline cg_inputs *cg_test_load(pz_ctx *c, int tenk)
+/* Load a design: 0 the synthetic design at 1 kHz (tests/data/synthetic),
+ * 1 at 10 kHz (tests/data/codegen/synthetic_10k, made by make_design.py),
+ * 2 and 3 the order-8 (one tone) designs at 1 and 10 kHz. */
+static const char *const CG_TEST_DESIGNS[4] = {
+    "tests/data/synthetic/design", "tests/data/codegen/synthetic_10k",
+    "tests/data/codegen/order8_1k", "tests/data/codegen/order8_10k"};
+static const char *const CG_TEST_NAMES[4] = {
+    "order 12, 1 kHz", "order 12, 10 kHz", "order 8, 1 kHz", "order 8, 10 kHz"};
+
+static inline cg_inputs *cg_test_load(pz_ctx *c, int which)
 {
     char dd[1024], rd[1024];
     cg_inputs *in = NULL;
     int st;
-    snprintf(dd, sizeof dd, "%s", pz_test_src(tenk ? "tests/data/codegen/synthetic_10k"
-                                                   : "tests/data/synthetic/design"));
+    snprintf(dd, sizeof dd, "%s", pz_test_src(CG_TEST_DESIGNS[which]));
     snprintf(rd, sizeof rd, "%s", pz_test_src("tests/data/synthetic/reduce"));
     st = cg_inputs_load(c, dd, rd, &in);
     if (st)

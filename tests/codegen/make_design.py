@@ -5,7 +5,7 @@ for the codegen tests (10 kHz: FIXEDPOINT.md's hard case).
 Reads tests/data/synthetic/reduce/ (A B E C), takes the same channels and
 weights as tests/data/synthetic/generate.py (A2R, S2L, Q = I, R = 10,
 Qw = 1, Rv = 1e-6, rotation-block internal model of the three tones) and
-writes, per sample time, a design folder in the brief's CONTROLLER FORM:
+writes, per sample time (and for one tone only: order 8), a design folder in the brief's CONTROLLER FORM:
 Phi Gamma Eps Ac Bc Cc Dc Bcu .mtx and a manifest.yaml whose 'data' has
 T, frequencies, sensors, actuators, partition and tones (no 'files'
 hashes: the codegen tests read the folder directly).
@@ -39,7 +39,7 @@ def mtx(path, a, comment):
             f.write("%s\n" % ("0" if v == 0 else "%.17g" % v))
 
 
-def design(T):
+def design(T, F3=F3):
     rd = lambda n: np.asarray(scipy.io.mmread(os.path.join(SYN, "reduce", n + ".mtx")), float)
     A, B, E, C = rd("A"), rd("B"), rd("E"), rd("C")
     Bu, Cy = B[:, [IA]], C[[IS], :]
@@ -81,8 +81,8 @@ def design(T):
     return dict(Phi=Phi, Gamma=Gam, Eps=Eps, Ac=Ac, Bc=Bc, Cc=Cc, Dc=Dc, Bcu=Bcu), th, rho
 
 
-def write(folder, T):
-    mats, th, rho = design(T)
+def write(folder, T, F3=F3):
+    mats, th, rho = design(T, F3)
     os.makedirs(folder, exist_ok=True)
     for k, v in mats.items():
         mtx(os.path.join(folder, k + ".mtx"), v, "%s, synthetic A2R/S2L, T = %g s "
@@ -90,14 +90,15 @@ def write(folder, T):
     with open(os.path.join(folder, "manifest.yaml"), "w") as f:
         f.write("piezoshell_manifest: 1\nstage: design\ncase: synthetic_%gHz\n" % (1 / T))
         f.write("tool: {version: 0.1.0, build_id: codegen-make-design-py}\n")
-        f.write("data:\n  T: %.17g\n  frequencies: [9.573, 23.333, 31.439]\n" % T)
+        f.write("data:\n  T: %.17g\n  frequencies: [%s]\n" % (T, ", ".join(map(str, F3))))
         f.write("  internal_model: rotation\n  actuators: [A2R]\n  sensors: [S2L]\n")
         f.write('  inputs: {y1: "S2L [V]"}\n  outputs: {u1: "A2R [V]"}\n')
-        f.write("  nx_plant: 6\n  nx_ctrl: 12\n")
-        f.write("  partition: {estimator: [0, 6], internal_model: [6, 12]}\n")
+        nc = 6 + 2 * len(F3)
+        f.write("  nx_plant: 6\n  nx_ctrl: %d\n" % nc)
+        f.write("  partition: {estimator: [0, 6], internal_model: [6, %d]}\n" % nc)
         f.write("  tones: [%s]\n" % ", ".join(
             "{freq_hz: %s, theta: %.17g, output: 1, states: [%d, %d]}"
-            % (F3[i], th[i], 6 + 2 * i, 7 + 2 * i) for i in range(3)))
+            % (F3[i], th[i], 6 + 2 * i, 7 + 2 * i) for i in range(len(F3))))
         f.write("  closed_loop_radius: %.17g\n" % rho)
     print("%s: T = %g, closed-loop radius %.12f" % (folder, T, rho))
 
@@ -110,3 +111,6 @@ if __name__ == "__main__":
         print("T = 1 ms: max |Ac - synthetic Ac| / max |Ac| = %.3g" % d)
         sys.exit(0 if d < 1e-8 else 1)
     write(os.path.join(OUT, "synthetic_10k"), 1e-4)
+    # order 8 (one tone), as the funnel's order-8 design
+    write(os.path.join(OUT, "order8_1k"), 1e-3, [9.573])
+    write(os.path.join(OUT, "order8_10k"), 1e-4, [9.573])

@@ -6,7 +6,8 @@
  * loop, or to within 3 dB of the double controller, whichever is weaker,
  * over the window [10 s, 20 s] after switch-on; broadband residual within
  * 6 dB of the double controller's; no state saturation (status word).
- * At 1 kHz and 10 kHz: double, float, fixed 32/32 and 16/32.  And 16/16
+ * At 1 kHz and 10 kHz, orders 12 (three tones) and 8 (one tone): double,
+ * float, fixed 32/32 and 16/32.  And 16/16
  * at 10 kHz, which the generator refuses (test_emit.c), forced here, to
  * show whether simulation confirms the refusal (reported, see below). */
 #include <math.h>
@@ -30,7 +31,8 @@ static const variant VARIANTS[] = {
 enum { NVAR = sizeof VARIANTS / sizeof VARIANTS[0] };
 
 typedef struct result {
-    double tone[3], broad, umax;
+    double tone[16], broad, umax;
+    int nt;
     unsigned long status;
 } result;
 
@@ -82,19 +84,20 @@ static void run_harness(const char *dir, const char *plant, int mode,
     memset(res, 0, sizeof *res);
     while (fgets(line, sizeof line, p)) {
         double f, a;
-        if (sscanf(line, "tone %lf %lf", &f, &a) == 2 && nt < 3)
+        if (sscanf(line, "tone %lf %lf", &f, &a) == 2 && nt < 16)
             res->tone[nt++] = a;
         sscanf(line, "broadband %lf", &res->broad);
         sscanf(line, "umax %lf", &res->umax);
         sscanf(line, "status %lx", &res->status);
     }
     fclose(p);
-    assert_int_equal(nt, 3);
+    res->nt = nt;
+    assert_true(nt >= 1);
 }
 
-static void closed_loop(pz_ctx *c, int tenk)
+static void closed_loop(pz_ctx *c, int which)
 {
-    cg_inputs *in = cg_test_load(c, tenk);
+    cg_inputs *in = cg_test_load(c, which);
     cg_real *r = NULL;
     cg_scale *s = NULL;
     cg_hw hw = cg_test_hw();
@@ -107,7 +110,7 @@ static void closed_loop(pz_ctx *c, int tenk)
         cg_impl *im = NULL;
         cg_emit_info info;
         char name[64];
-        snprintf(name, sizeof name, "cl%s_%d", tenk ? "10k" : "1k", v);
+        snprintf(name, sizeof name, "cl%d_%d", which, v);
         snprintf(dirs[v], sizeof dirs[v], "%s", pz_test_tmpdir(name));
         assert_int_equal(cg_impl_build_ex(c, r, s, &in->p, &hw, VARIANTS[v].numeric,
                                           VARIANTS[v].cb, VARIANTS[v].sb,
@@ -122,24 +125,26 @@ static void closed_loop(pz_ctx *c, int tenk)
     snprintf(plant, sizeof plant, "%s/plant.txt", dirs[0]);
     write_plant(in, &hw, plant);
     run_harness(dirs[0], plant, 0, &ol);
-    print_message("%s open loop: tones %.4g %.4g %.4g V, broadband %.4g V\n",
-                  tenk ? "10 kHz" : "1 kHz", ol.tone[0], ol.tone[1], ol.tone[2],
-                  ol.broad);
+    print_message("%s open loop: tone 1 %.4g V, broadband %.4g V\n",
+                  CG_TEST_NAMES[which], ol.tone[0], ol.broad);
     for (v = 0; v < NVAR; v++) {
-        double att[3];
+        double att[16];
+        char atxt[256] = "";
         run_harness(dirs[v], plant, 1, &cl[v]);
-        for (t = 0; t < 3; t++)
+        for (t = 0; t < ol.nt; t++) {
             att[t] = 20.0 * log10(cl[v].tone[t] / ol.tone[t]);
-        print_message("%s %-30s attenuation %7.1f %7.1f %7.1f dB, broadband "
+            snprintf(atxt + strlen(atxt), sizeof atxt - strlen(atxt), " %7.1f",
+                     att[t]);
+        }
+        print_message("%s %-30s attenuation%s dB, broadband "
                       "%.4g V (%+.2f dB vs double), |u| <= %.3g V, status 0x%lx\n",
-                      tenk ? "10 kHz" : "1 kHz", VARIANTS[v].name, att[0],
-                      att[1], att[2], cl[v].broad,
+                      CG_TEST_NAMES[which], VARIANTS[v].name, atxt, cl[v].broad,
                       20.0 * log10(cl[v].broad / cl[0].broad), cl[v].umax,
                       cl[v].status);
         {
             int ok = 1;
             double margin = -HUGE_VAL;
-            for (t = 0; t < 3; t++) {
+            for (t = 0; t < ol.nt; t++) {
                 double att_d = 20.0 * log10(cl[0].tone[t] / ol.tone[t]);
                 double need = fmax(-60.0, att_d + 3.0);
                 ok = ok && att[t] <= need;
@@ -154,7 +159,7 @@ static void closed_loop(pz_ctx *c, int tenk)
                 print_message("    refused variant %s the acceptance test "
                               "(worst tone %.1f dB from the bar)\n",
                               ok ? "passes" : "fails", margin);
-                if (!tenk)
+                if (which == 0)
                     assert_false(ok);
                 continue;
             }
@@ -176,11 +181,23 @@ static void test_closed_loop_10k(void **state)
     closed_loop((pz_ctx *)*state, 1);
 }
 
+static void test_closed_loop_order8_1k(void **state)
+{
+    closed_loop((pz_ctx *)*state, 2);
+}
+
+static void test_closed_loop_order8_10k(void **state)
+{
+    closed_loop((pz_ctx *)*state, 3);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_closed_loop_1k, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_closed_loop_10k, pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_closed_loop_order8_1k, pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_closed_loop_order8_10k, pz_test_ctx_setup, pz_test_ctx_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
