@@ -600,3 +600,92 @@ int rd_modes_check_band(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
                         cnt, fmax_hz, found);
     return PZ_OK;
 }
+
+int rd_modes_subset(pz_ctx *c, const rd_modes *all, const rd_modes_opts *o,
+                    rd_modes **sub)
+{
+    int st = PZ_OK, r = 0, n = all->n;
+    int *keep = NULL;
+    rd_modes *R = NULL;
+
+    *sub = NULL;
+    st = rd_check_opts(c, o);
+    if (st != PZ_OK) return st;
+    keep = (int *)pz_malloc(c, (size_t)(all->r > 0 ? all->r : 1), sizeof *keep);
+    if (keep == NULL) return PZ_ERR_NOMEM;
+    /* 'all' is complete below count_shift: only modes below it qualify */
+    if (o->select == RD_SELECT_COUNT) {
+        int k = o->count;
+        if (k > all->r) { st = PZ_WARNING; goto done; }
+        while (k < all->r && all->lambda[k] - all->lambda[k - 1] <=
+               RD_COUNT_GAP * (all->lambda[k - 1] - all->sigma))
+            k++;                                /* degenerate partners */
+        if (k == all->r && all->lambda[k - 1] + RD_COUNT_GAP *
+            (all->lambda[k - 1] - all->sigma) >= all->count_shift) {
+            st = PZ_WARNING;                     /* a partner may lie beyond */
+            goto done;
+        }
+        for (r = 0; r < k; r++) keep[r] = r;
+    } else if (o->select == RD_SELECT_LIST) {
+        if (o->list[o->nlist - 1] > all->r) { st = PZ_WARNING; goto done; }
+        for (r = 0; r < o->nlist; r++) keep[r] = o->list[r] - 1;
+    } else {
+        double lam_b = pow(2.0 * M_PI * o->fmax_hz, 2.0);
+        if (lam_b > all->count_shift) { st = PZ_WARNING; goto done; }
+        for (int k = 0; k < all->r; k++)
+            if (all->lambda[k] < lam_b) keep[r++] = k;
+        if (r == 0) {
+            st = PZ_ERROR(c, PZ_ERR_INPUT, "the band f < %g Hz holds no mode"
+                          " (inertia count 0): raise fmax", o->fmax_hz);
+            goto done;
+        }
+    }
+    if (o->select == RD_SELECT_COUNT && r > o->count)
+        PZ_WARN(c, "modes = %d: mode %d has %d degenerate partner(s), kept too"
+                " (%d modes)", o->count, o->count, r - o->count, r);
+    R = (rd_modes *)pz_calloc(c, 1, sizeof *R);
+    if (R == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    *R = *all;                                  /* scalars; arrays below */
+    R->r = r;
+    R->number = (int *)pz_malloc(c, (size_t)r, sizeof(int));
+    R->lambda = (double *)pz_malloc(c, (size_t)r, sizeof(double));
+    R->freq_hz = (double *)pz_malloc(c, (size_t)r, sizeof(double));
+    R->resid = (double *)pz_malloc(c, (size_t)r, sizeof(double));
+    R->Phi = NULL;
+    R->nfound = r;
+    if (R->number == NULL || R->lambda == NULL || R->freq_hz == NULL ||
+        R->resid == NULL) {
+        st = PZ_ERR_NOMEM;
+        goto done;
+    }
+    st = pz_mat_new(c, n, r, &R->Phi);
+    if (st != PZ_OK) goto done;
+    R->max_resid = 0.0;
+    R->nrigid = 0;
+    for (int k = 0; k < r; k++) {
+        int j = keep[k];
+        R->nrigid += all->number[j] <= all->nrigid; /* rigid ones come first */
+        R->number[k] = all->number[j];
+        R->lambda[k] = all->lambda[j];
+        R->freq_hz[k] = all->freq_hz[j];
+        R->resid[k] = all->resid[j];
+        if (R->resid[k] > R->max_resid) R->max_resid = R->resid[k];
+        memcpy(&PZ_AT(R->Phi, 0, k), &PZ_AT(all->Phi, 0, j),
+               (size_t)n * sizeof(double));
+    }
+    /* a subset of an M-orthonormal set: orth <= all->orth, kept as is */
+    *sub = R;
+    R = NULL;
+    st = PZ_OK;
+done:
+    if (R != NULL) {                            /* error path */
+        pz_free(c, R->number);
+        pz_free(c, R->lambda);
+        pz_free(c, R->freq_hz);
+        pz_free(c, R->resid);
+        pz_mat_free(c, &R->Phi);
+        pz_free(c, R);
+    }
+    pz_free(c, keep);
+    return st;
+}

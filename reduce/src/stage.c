@@ -405,15 +405,11 @@ int rd_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     } else {
         mo.count = (int)lv;
     }
-    st = rd_modes_compute(c, K, M, &mo, &md);
-    if (st == PZ_ERR_INPUT && (strstr(c->msg, "band") || strstr(c->msg, "modes") ||
-                               strstr(c->msg, "mode_list")) &&
-        !strstr(c->msg, "rigid") && !strstr(c->msg, "positive"))
-        st = rd_blame(c, cs, sel_key, st);
-    if (st < 0) goto done;
-    st = PZ_OK;
+    /* The truth set first: every mode below truth_fmax, complete by its
+     * inertia count; the design modes are a subset of it when it reaches
+     * far enough (one solve instead of two), else they get their own. */
     rd_modes_opts_init(&to);
-    to.sigma = md->sigma;
+    to.sigma = sigma;
     to.tol = tol;
     to.free = is_free;
     to.select = RD_SELECT_BAND;
@@ -422,14 +418,46 @@ int rd_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
         long below = 0;
         st = rd_modes_count_below(c, K, M, pow(2 * M_PI * truth_fmax, 2), &below);
         if (st != PZ_OK) goto done;
-        if (below <= md->nfound || below > K->n - 1) {
-            /* the truth band holds no more than the design model: reuse it */
-            to.select = RD_SELECT_COUNT;
-            to.count = below > md->r ? (int)below : md->r;
-            if (to.count > K->n - 1) to.count = K->n - 1;
+        if (below < 1 || below > K->n - 1) {
+            /* nothing below truth_fmax, or more than the solver gives: the
+             * truth model is the design model */
+            to = mo;
         }
     }
     st = rd_modes_compute(c, K, M, &to, &tm);
+    if (st < 0) {
+        if (st == PZ_ERR_INPUT && to.select == mo.select && to.fmax_hz == mo.fmax_hz &&
+            (strstr(c->msg, "band") || strstr(c->msg, "modes") ||
+             strstr(c->msg, "mode_list")) &&
+            !strstr(c->msg, "rigid") && !strstr(c->msg, "positive"))
+            st = rd_blame(c, cs, sel_key, st);
+        goto done;
+    }
+    st = rd_modes_subset(c, tm, &mo, &md);
+    if (st == PZ_WARNING) {                      /* beyond the truth band */
+        st = rd_modes_compute(c, K, M, &mo, &md);
+        if (st == PZ_ERR_INPUT && (strstr(c->msg, "band") ||
+                                   strstr(c->msg, "modes") ||
+                                   strstr(c->msg, "mode_list")) &&
+            !strstr(c->msg, "rigid") && !strstr(c->msg, "positive"))
+            st = rd_blame(c, cs, sel_key, st);
+        if (st >= 0 && md->r > tm->r) {          /* truth at least the design */
+            rd_modes_opts all;
+            int *pos = (int *)pz_malloc(c, (size_t)md->r, sizeof *pos);
+            if (pos == NULL) { st = PZ_ERR_NOMEM; goto done; }
+            for (int k = 0; k < md->r; k++) pos[k] = k + 1;
+            rd_modes_opts_init(&all);               /* every pair of md */
+            all.select = RD_SELECT_LIST;
+            all.list = pos;
+            all.nlist = md->r;
+            rd_modes_free(c, &tm);
+            st = rd_modes_subset(c, md, &all, &tm);
+            pz_free(c, pos);
+            if (st == PZ_WARNING) st = PZ_ERR_INTERNAL;
+        }
+    } else if (st == PZ_ERR_INPUT) {
+        st = rd_blame(c, cs, sel_key, st);
+    }
     if (st < 0) goto done;
     st = PZ_OK;
 

@@ -321,6 +321,60 @@ static void test_bad_inputs(void **state)
     model_free(c, &m);
 }
 
+/* Subsets of a band result: no new solve, the same pairs */
+static void test_subset(void **state)
+{
+    pz_ctx *c = *state;
+    model m;
+    rd_modes_opts o, so;
+    rd_modes *all = NULL, *sub = NULL;
+    int list[] = {2, 5};
+
+    model_make(c, &m, 16, 1, 1);                 /* exact pairs, n = 32 */
+    rd_modes_opts_init(&o);
+    o.select = RD_SELECT_BAND;
+    o.fmax_hz = sqrt(0.5 * (m.w[7] + m.w[8])) / RDT_2PI;    /* 8 modes */
+    assert_int_equal(rd_modes_compute(c, m.K, m.M, &o, &all), PZ_OK);
+    assert_int_equal(all->r, 8);
+    rd_modes_opts_init(&so);
+    so.count = 3;                                /* 3rd has its partner */
+    assert_int_equal(rd_modes_subset(c, all, &so, &sub), PZ_OK);
+    assert_non_null(strstr(c->warnings, "degenerate"));
+    assert_int_equal(sub->r, 4);
+    for (int k = 0; k < 4; k++) {
+        assert_close(sub->lambda[k], m.w[k], 1e-10, 0);
+        assert_close(PZ_AT(sub->Phi, 7, k), PZ_AT(all->Phi, 7, k), 0, 0);
+    }
+    rd_modes_free(c, &sub);
+    pz_ctx_clear(c);
+    so.count = 8;             /* all: complete, a partner would be below */
+    assert_int_equal(rd_modes_subset(c, all, &so, &sub), PZ_OK);
+    assert_int_equal(sub->r, 8);
+    rd_modes_free(c, &sub);
+    so.count = 9;                                /* beyond the set */
+    assert_int_equal(rd_modes_subset(c, all, &so, &sub), PZ_WARNING);
+    assert_null(sub);
+    pz_ctx_clear(c);
+    so.select = RD_SELECT_LIST;
+    so.list = list;
+    so.nlist = 2;
+    assert_int_equal(rd_modes_subset(c, all, &so, &sub), PZ_OK);
+    assert_int_equal(sub->r, 2);
+    assert_int_equal(sub->number[1], 5);
+    assert_close(sub->lambda[1], m.w[4], 1e-10, 0);
+    rd_modes_free(c, &sub);
+    so.select = RD_SELECT_BAND;
+    so.fmax_hz = 2 * o.fmax_hz;                  /* beyond the set */
+    assert_int_equal(rd_modes_subset(c, all, &so, &sub), PZ_WARNING);
+    assert_null(sub);
+    so.fmax_hz = 0.5 * sqrt(m.w[0]) / RDT_2PI;   /* below every mode */
+    assert_status_msg(c, rd_modes_subset(c, all, &so, &sub), PZ_ERR_INPUT,
+                      "holds no mode");
+    pz_ctx_clear(c);
+    rd_modes_free(c, &all);
+    model_free(c, &m);
+}
+
 typedef struct alloc_case {
     model *m;
 } alloc_case;
@@ -364,6 +418,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_inertia_catches_missed_mode,
                                         pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_bad_inputs,
+                                        pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_subset,
                                         pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_alloc_failures,
                                         pz_test_ctx_setup, pz_test_ctx_teardown),

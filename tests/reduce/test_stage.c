@@ -188,6 +188,24 @@ static void test_stage_writes_artifacts(void **state)
     PZ_FREE(c, &p);
     pz_mat_free(c, &fq);
     pz_stage_in_free(c, &in);
+
+    /* more design modes than the truth band holds: the design model gets
+     * its own solve, and the truth model is at least the design model */
+    pz_case_free(c, &cs);
+    snprintf(text, sizeof text, "damping: {alpha: 1}\nreduce:\n  modes: 5\n"
+             "  truth_fmax: %.10g\n", sqrt(0.5 * (w_ref[1] + w_ref[2])) / RDT_2PI);
+    cs = load_case(c, dir, text, NULL);
+    assert_int_equal(pz_stage_execute(c, &rd_stage, cs, dir, 1, NULL), PZ_OK);
+    assert_int_equal(pz_stage_open(c, dir, "reduce", &in), PZ_OK);
+    assert_string_equal(pz_stage_in_data(in, "modes")->str, "5");
+    assert_string_equal(pz_stage_in_data(in, "truth.modes")->str, "5");
+    assert_int_equal(pz_stage_in_path(c, in, "truth/freq_hz.mtx", &p), PZ_OK);
+    assert_int_equal(pz_mm_read_dense(c, p, &fq), PZ_OK);
+    PZ_FREE(c, &p);
+    for (int k = 0; k < 5; k++)
+        assert_close(fq->x[k], sqrt(w_ref[k]) / RDT_2PI, 1e-10, 0);
+    pz_mat_free(c, &fq);
+    pz_stage_in_free(c, &in);
     pz_case_free(c, &cs);
 
     /* the case's damping section (fe's) changed after fe ran: fe/ is stale */

@@ -129,6 +129,16 @@ int rd_modes_check_band(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
 int rd_modes_count_below(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
                          double lambda_s, long *count);
 
+/* The modes o selects, taken from a set 'all' that holds every mode below
+ * its count point (a band result: all->count_shift, all->count_below), so
+ * that no new solve is needed: the first 'count' (and the degenerate
+ * partners of the last, within the relative gap 1e-6), those below fmax, or
+ * the listed numbers.  *sub is new, with the checks of 'all' recomputed over
+ * the kept pairs.  Returns PZ_WARNING (and *sub NULL, nothing recorded) when
+ * 'all' does not reach far enough: the caller then solves.  PZ_ERR_NOMEM. */
+int rd_modes_subset(pz_ctx *c, const rd_modes *all, const rd_modes_opts *o,
+                    rd_modes **sub);
+
 void rd_modes_free(pz_ctx *c, rd_modes **modes);
 
 #ifdef __cplusplus
