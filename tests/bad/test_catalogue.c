@@ -22,6 +22,7 @@
  *     copy SRC DST         cp -R
  *     remove PATH          rm -rf
  *     edit PATH LINE TEXT  replace line LINE (1-based) by TEXT
+ *     delete PATH LINE     remove line LINE
  *     write PATH TEXT      create PATH holding TEXT and a newline
  *     rehash DIR           make DIR/manifest.yaml's 'files' hashes and
  *                          sizes match the files again (a consistent but
@@ -40,7 +41,9 @@
  * and a group with a skipped entry exits 77 (CTest: skipped, never
  * passed).  Stage built = "piezoshell STAGE --help" exits 0.
  * Environment: PZ_SOURCE_DIR, PZ_BINARY_DIR (bin/piezoshell), PZ_TEST_TMP
- * (set by CTest).  docs/errors.md lists these errors for users.
+ * (set by CTest); PZ_BAD_PREPARE=1 also builds the work folders of the
+ * skipped entries (PZ_TEST_TMP/<entry>/), to inspect them.  An edit's TEXT
+ * is taken verbatim after one space (leading spaces kept).  docs/errors.md lists these errors for users.
  */
 #include "pz_test.h"
 
@@ -230,7 +233,8 @@ static void needs_missing(const entry *e, char *miss, size_t size)
         }
 }
 
-/* Replace line 'lineno' (1-based) of path by text. */
+/* Replace line 'lineno' (1-based) of path by text; text NULL deletes the
+ * line. */
 static void edit_line(const char *path, int lineno, const char *text)
 {
     FILE *f = fopen(path, "rb");
@@ -258,7 +262,11 @@ static void edit_line(const char *path, int lineno, const char *text)
     f = fopen(path, "wb");
     if (f == NULL) fail_msg("edit: cannot write %s", path);
     fwrite(buf, 1, (size_t)(start - buf), f);
-    fputs(text, f);
+    if (text != NULL) {
+        fputs(text, f);
+    } else if (*end == '\n') {
+        end++;                                 /* drop the line's newline */
+    }
     fwrite(end, 1, strlen(end), f);
     fclose(f);
     free(buf);
@@ -328,9 +336,17 @@ static void setup_step(const entry *e, const char *work, const char *step)
         sh_or_fail(cmd);
     } else if (strcmp(verb, "edit") == 0) {
         int lineno = 0, off2 = 0;
-        if (sscanf(step + off, "%d %n", &lineno, &off2) < 1 || lineno < 1)
+        const char *text;
+        if (sscanf(step + off, "%d%n", &lineno, &off2) < 1 || lineno < 1)
             fail_msg("%s: setup '%s': edit PATH LINE TEXT", e->name, step);
-        edit_line(pa, lineno, step + off + off2);
+        text = step + off + off2;
+        if (*text == ' ') text++;          /* TEXT verbatim after one space */
+        edit_line(pa, lineno, text);
+    } else if (strcmp(verb, "delete") == 0) {
+        int lineno = 0;
+        if (sscanf(step + off, "%d", &lineno) != 1 || lineno < 1)
+            fail_msg("%s: setup '%s': delete PATH LINE", e->name, step);
+        edit_line(pa, lineno, NULL);
     } else if (strcmp(verb, "write") == 0) {
         FILE *f = fopen(pa, "w");
         if (f == NULL) fail_msg("%s: cannot create %s", e->name, pa);
@@ -350,6 +366,15 @@ static void test_entry(void **state)
     char words[LINE_LEN], *w, *save = NULL, reason[LINE_LEN + 64];
     int k, rc, nerr = 0;
     needs_missing(e, miss, sizeof(miss));
+    fmt(work, sizeof(work), "%s/%s", tmp_dir, e->name);
+    if (miss[0] != '\0' && getenv("PZ_BAD_PREPARE") != NULL) {
+        /* prepare the work folder anyway, to look at it */
+        fmt(cmd, sizeof(cmd), "rm -rf '%s' && mkdir -p '%s' && cp -R "
+            "'%s'/. '%s' && rm -f '%s/expect.txt' 2>&1", work, work, e->dir,
+            work, work);
+        sh_or_fail(cmd);
+        for (k = 0; k < e->nsetup; k++) setup_step(e, work, e->setup[k]);
+    }
     if (miss[0] != '\0') {
         print_message("bad.catalogue: %s: SKIPPED: the %s stage is not "
                       "built in this piezoshell (%s)\n", e->name, miss,

@@ -1,0 +1,2 @@
+name: tiny
+codegen: {numeric: fixed, coef_bits: 4, state_bits: 32, prefix: ctrl}

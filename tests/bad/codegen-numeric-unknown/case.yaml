@@ -1,0 +1,2 @@
+name: tiny
+codegen: {numeric: quad, coef_bits: 32, state_bits: 32, prefix: ctrl}

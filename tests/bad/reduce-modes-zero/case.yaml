@@ -1,0 +1,3 @@
+name: plate
+reduce:
+  modes: 0

@@ -1,0 +1,3 @@
+name: plate
+reduce:
+  participation_modes: 100

@@ -1,0 +1,3 @@
+name: plate
+reduce:
+  mode: 3

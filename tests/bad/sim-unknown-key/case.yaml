@@ -1,0 +1,4 @@
+name: tiny
+sim:
+  duraton: 20
+  control_on: 5

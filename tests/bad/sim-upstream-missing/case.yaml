@@ -1,0 +1,4 @@
+name: tiny
+sim:
+  duration: 20
+  control_on: 5
