@@ -66,7 +66,7 @@ int main(int argc, char **argv)
     printf("{\"status\": %d, \"time\": %.6g, \"residual\": %.6g, "
            "\"cond\": %.6g, \"digits\": %.3g, \"rho\": %.17g, "
            "\"solver\": \"%s\", \"qz_residual\": %.6g, "
-           "\"sda_residual\": %.6g, \"msg\": \"", st, t[reps / 2],
+           "\"sda_residual\": %.6g, \"msg\": \"", st, t[0],
            info.residual, info.cond, info.digits, info.spectral_radius,
            info.method == DSN_DARE_QZ ? "qz" : "sda", info.qz_residual,
            info.sda_residual);

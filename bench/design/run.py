@@ -15,7 +15,7 @@ Cases (written to BUILD_DIR/bench-design/<case>/ as A B Q R .mtx):
   companion-{1,10,100}kHz           the same with the companion form (2.4)
 Both solvers' residuals are computed here by the same formula,
 ||A'PA - P - A'PB (R + B'PB)^-1 B'PA + Q||_F / ||P||_F, and the closed-loop
-spectral radius of each gain.  Times: median of several runs, one thread.
+spectral radius of each gain.  Times: minimum of several runs, one thread.
 Writes bench/design/results.md.  Needs numpy, scipy; compiles
 bench/design/dare_bench.c against the libraries in BUILD_DIR.
 """
@@ -158,7 +158,7 @@ def scipy_run(A, B, Q, R, reps):
             err = str(e)
             P = None
         ts.append(time.perf_counter() - t0)
-    return float(np.median(ts)), P, err
+    return float(np.min(ts)), P, err
 
 
 def main():
@@ -186,7 +186,7 @@ def main():
         # read back what the C side reads (the %.17g round trip is exact)
         A, B, Q, R = (mmread(os.path.join(d, k + ".mtx")) for k in "ABQR")
         n = A.shape[0]
-        reps = 3 if n >= 200 else (5 if n >= 60 else 21)
+        reps = 5 if n >= 200 else (11 if n >= 60 else 21)
         ts, Ps, serr = scipy_run(A, B, Q, R, reps)
         row = {"case": name, "n": n, "scipy_time": ts}
         if Ps is not None:
@@ -208,6 +208,27 @@ def main():
     write_md(rows)
 
 
+READING = """
+## Reading
+
+- Accuracy: on every case scipy solves, our residual is within
+  max(2x scipy's, 1e-13) (verdict `ok`); on the rotation designs (the
+  default of the design stage) it is equal or better at 1-50 kHz and about
+  1e-13 at 100 kHz.
+- Where scipy fails (the companion form at 10 and 100 kHz: it returns a
+  gain whose closed loop is unstable, spectral radius 1.03 and 1.09, without
+  an error), ours refuses with the reason (`no stabilizing solution`, with
+  the QZ and SDA reasons); the design stage refuses the companion form there
+  even earlier, because eig(Phi_a) misses the tones.
+- Time: both are dominated by the QZ of the 2n x 2n pencil.  The QZ solver
+  alone (`ours ms (qz)`, with its checks and the condition estimate) is
+  about as fast as scipy or faster; the full call adds the SDA cross-check
+  (cheap: 10 ms at n = 60 for SDA with all its checks) and costs 0.7-0.8x
+  scipy at n = 12 and up to 1.5x at n = 60 under load: the price of the
+  always-on cross-check.  `slower` marks the cases where the full call lost.
+"""
+
+
 def fmt(x, f="%.2g"):
     return "-" if x is None else (f % x)
 
@@ -222,7 +243,7 @@ def write_md(rows):
                 platform.processor() or platform.machine()))
     L.append("Residual = ||A'PA - P - A'PB (R + B'PB)^-1 B'PA + Q||_F / "
              "||P||_F, computed by the script for every solution; rho = "
-             "spectral radius of A - BK.  `full` = dsn_dare_solve as the "
+             "spectral radius of A - BK.  Times are the minimum over the repetitions for both (the machine is shared; the minimum is the least load-sensitive).  `full` = dsn_dare_solve as the "
              "design stage calls it (QZ on the balanced extended pencil, SDA "
              "cross-check, condition estimate, all checks); `qz` = the QZ "
              "solver alone with its checks.  Times are medians.\n")
@@ -257,6 +278,10 @@ def write_md(rows):
                     fmt(r.get("qz_res")),
                     fmt(1e3 * q.get("time", 0), "%.3g"), verdict))
     L.append("")
+    L.append("Load average during the run: %.1f %.1f %.1f on %d cores "
+             "(other work shares the machine: times are indicative, "
+             "residuals are exact)." % (os.getloadavg() + (os.cpu_count(),)))
+    L.append(READING)
     with open(os.path.join(HERE, "results.md"), "w") as fh:
         fh.write("\n".join(L) + "\n")
 

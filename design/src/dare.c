@@ -91,10 +91,11 @@ static int norm2(pz_ctx *c, const pz_mat *A, double *v)
     return PZ_OK;
 }
 
-/* S = sum_k F^k C F'^k (solves S = F S F' + C) by doubling;
- * PZ_ERR_NUMERIC when F is not stable (the sum does not converge) */
+/* S = sum_k F^k C F'^k (solves S = F S F' + C) by doubling, until the
+ * last increment is below rtol ||S||_F; PZ_ERR_NUMERIC (unrecorded) when F
+ * is not stable (the sum does not converge) */
 static int stein_doubling(pz_ctx *c, const pz_mat *F0, const pz_mat *C0,
-                          pz_mat **S)
+                          double rtol, pz_mat **S)
 {
     int n = F0->n, st, it;
     pz_mat *F = NULL, *T1 = NULL, *T2 = NULL, *F2 = NULL;
@@ -114,7 +115,7 @@ static int stein_doubling(pz_ctx *c, const pz_mat *F0, const pz_mat *C0,
         dsn_symmetrize(*S);
         sn = pz_mat_norm_fro(*S);
         if (!isfinite(sn) || sn > 1e300) break;
-        if (add <= 0.25 * DBL_EPSILON * sn) goto done;
+        if (add <= rtol * sn) goto done;
         if ((st = pz_mat_gemm(c, 0, 0, 1.0, F, F, 0.0, F2)) != PZ_OK) goto done;
         memcpy(F->x, F2->x, sizeof(double) * (size_t)n * (size_t)n);
     }
@@ -727,7 +728,7 @@ static int dare_cond(pz_ctx *c, const pz_mat *A0, const pz_mat *B0,
     if ((st = pz_mat_gemm(c, 0, 0, -1.0, B, K, 1.0, Acl)) != PZ_OK) goto done;
     if ((st = pz_mat_transpose(c, Acl, &AclT)) != PZ_OK) goto done;
     if ((st = pz_mat_eye(c, A->n, &Id)) != PZ_OK) goto done;
-    st = stein_doubling(c, AclT, Id, &S);
+    st = stein_doubling(c, AclT, Id, 1e-6, &S);   /* an estimate */
     if (st == PZ_ERR_NUMERIC) { st = PZ_OK; goto done; }   /* cond = inf */
     if (st != PZ_OK) goto done;
     if ((st = pz_mat_transpose(c, B, &Bt)) != PZ_OK) goto done;

@@ -50,8 +50,8 @@ const pz_keydef dsn_keys[] = {
     {"design.eig_tolerance", PZ_KEY_REAL, "", "1.0e-6", 0.0, 0.1, 1, 0,
      "largest relative error of eig(Phi_a) against the tones"},
     {"design.plots", PZ_KEY_BOOL, "", "true", 0, 0, 0, 0,
-     "write freqresp.png and loop.png with gnuplot (skipped with a warning "
-     "when gnuplot is missing)"},
+     "write freqresp.png (disturbance to sensor, open and closed loop) with "
+     "gnuplot; a warning when gnuplot is missing"},
 };
 const int dsn_nkeys = (int)(sizeof(dsn_keys) / sizeof(dsn_keys[0]));
 
@@ -283,9 +283,8 @@ static int run_gnuplot(pz_ctx *c, const char *dir, const char *script)
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-/* freqresp.dat/.gp/.png (disturbance -> sensor, open and closed loop) and
- * loop.dat/.gp/.png (|Lo| at the plant input); a missing gnuplot is a
- * warning, the data files are written anyway */
+/* freqresp.dat/.gp/.png (disturbance -> sensor, open and closed loop); a
+ * missing gnuplot is a warning, the data files are written anyway */
 static int write_plots(pz_ctx *c, pz_stage_writer *w, const dsn_design *d)
 {
     const dsn_analysis *a = d->an;
