@@ -169,7 +169,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (st == PZ_OK)
         st = pz_registry_add(&c, reg, "codegen", fz_codegen_keys,
                              FZ_N(fz_codegen_keys));
-    if (st != PZ_OK) fz_fail("the harness's registry: %s", c.msg);
+    if (st != PZ_OK) {
+        if (st != PZ_ERR_NOMEM) fz_fail("the harness's registry: %s", c.msg);
+        goto done;
+    }
     st = pz_case_load(&c, file, ov, nov, &cs);
     fz_check_status(&c, st, "pz_case_load");
     if (st < 0) {

@@ -55,11 +55,15 @@ void fz_fail(const char *fmt, ...)
     abort();
 }
 
+long fz_fail_at = -1;
+int fz_injected;
+
 void fz_ctx_begin(pz_ctx *c)
 {
     pz_ctx_init(c);
     c->verbosity = 0;
     c->log = NULL;
+    c->fail_at = fz_fail_at;
 }
 
 /* FZ_VERBOSE=1 in the environment: print each checked status (to see
@@ -76,11 +80,12 @@ void fz_check_status(const pz_ctx *c, int st, const char *what)
     if (fz_verbose())
         fprintf(stderr, "  %s: status %d%s%s\n", what, st,
                 st < 0 ? ": " : "", st < 0 ? c->msg : "");
-    if (st == PZ_ERR_NOMEM)
+    if (st == PZ_ERR_NOMEM && c->fail_at < 0)
         fz_fail("%s: out of memory on a small input (does the reader "
                 "allocate what a count in the file asks for before reading "
                 "the data?): %s", what, c->msg);
-    if (st != PZ_OK && st != PZ_WARNING && st != PZ_ERR_INPUT)
+    if (st != PZ_OK && st != PZ_WARNING && st != PZ_ERR_INPUT &&
+        !(st == PZ_ERR_NOMEM && c->fail_at >= 0))
         fz_fail("%s: status %d (message: %s)", what, st, c->msg);
     if (st < 0) {
         if (c->msg[0] == '\0')
@@ -108,6 +113,7 @@ void fz_check_peak(const pz_ctx *c, size_t size, double factor,
 
 void fz_ctx_end(pz_ctx *c, int st, const char *what)
 {
+    if (c->fail_at >= 0 && c->alloc_count > c->fail_at) fz_injected = 1;
     fz_check_status(c, st, what);
     if (c->live_blocks != 0 || c->live_bytes != 0)
         fz_fail("%s: %ld blocks (%zu bytes) left allocated (status %d: %s)",

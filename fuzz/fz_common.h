@@ -33,6 +33,14 @@
 extern "C" {
 #endif
 
+/* Fault injection for the replay test's allocation loop: when
+ * fz_fail_at >= 0, the contexts of fz_ctx_begin fail their fz_fail_at-th
+ * allocation (PZ_ERR_NOMEM is then allowed, leaks still are not), and
+ * fz_injected tells afterwards whether that allocation was reached.
+ * libFuzzer runs leave them alone (-1). */
+extern long fz_fail_at;
+extern int fz_injected;
+
 /* A fresh context for one input (quiet; no log). */
 void fz_ctx_begin(pz_ctx *c);
 /* Check the status contract (see above) and that nothing is left

@@ -10,7 +10,9 @@
  * and the test fails once it does not, until the line is removed.  A harness aborts when its reader breaks
  * its contract (fuzz/fz_common.h), so a test passes when every file ran.
  * Under the sanitizer build the same files run under ASan and UBSan.
- * Also checks that each target has seeds and that the corpus stays small
+ * Then the k-th allocation loop over six corpus files of each target
+ * (spread over the sizes up to 8 KiB): no leak and a valid status on
+ * every allocation failure.  Also checks that each target has seeds and that the corpus stays small
  * (under 4 MB in all: the repo carries it).  To find which file fails:
  *   build/bin/pz_fuzz_replay <target> fuzz/corpus/<target>  (prints each)
  */
@@ -149,6 +151,72 @@ static void test_target(void **state)
     total_bytes += bytes;
 }
 
+/* The k-th allocation loop (CHOLMOD's test habit) over corpus files
+ * of each target, spread over the sizes: the k-th allocation through the context
+ * fails, for k = 0, 1, ... until the input runs without reaching it; every
+ * run must end with a valid status and nothing left allocated (the
+ * harness checks both). */
+typedef struct sized { size_t size; char *path; } sized;
+
+static int sized_cmp(const void *a, const void *b)
+{
+    const sized *x = (const sized *)a, *y = (const sized *)b;
+    return x->size < y->size ? -1 : x->size > y->size;
+}
+
+static void test_alloc_failures(void **state)
+{
+    enum { FILES = 6, MAX_SIZE = 8192, MAX_K = 100000 };
+    const fz_target *t = (const fz_target *)*state;
+    char dir[4096], **paths = NULL;
+    sized *v;
+    int k, n = 0, m = 0, f, done = 0;
+    long runs = 0;
+    snprintf(dir, sizeof(dir), "%s/fuzz/corpus/%s", getenv("PZ_SOURCE_DIR"),
+             t->name);
+    assert_int_equal(fz_list_dir(dir, &paths, &n), 0);
+    v = (sized *)calloc((size_t)n + 1, sizeof(*v));
+    assert_non_null(v);
+    for (k = 0; k < n; k++) {           /* files up to MAX_SIZE, by size */
+        struct stat sb;
+        if (stat(paths[k], &sb) == 0 && sb.st_size <= MAX_SIZE) {
+            v[m].size = (size_t)sb.st_size;
+            v[m++].path = paths[k];
+        }
+    }
+    qsort(v, (size_t)m, sizeof(*v), sized_cmp);
+    if (target_known(t->name)[0] != '\0') {
+        setenv("FZ_KNOWN", target_known(t->name), 1);
+        setenv("FZ_QUIET", "1", 1);
+    }
+    for (f = 0; f < FILES && m > 0; f++) {   /* spread over the sizes */
+        const char *path = v[(int)(((double)f + 0.5) * m / FILES)].path;
+        uint8_t *buf = NULL;
+        size_t len = 0;
+        long kk;
+        if (fz_read_file(path, &buf, &len) != 0)
+            fail_msg("cannot read %s", path);
+        for (kk = 0; kk < MAX_K; kk++) {
+            fz_fail_at = kk;
+            fz_injected = 0;
+            t->run(buf, len);
+            runs++;
+            if (!fz_injected) break;
+        }
+        fz_fail_at = -1;
+        free(buf);
+        if (kk == MAX_K)
+            fail_msg("%s: more than %d allocations", path, (int)MAX_K);
+        done++;
+    }
+    unsetenv("FZ_KNOWN");
+    for (k = 0; k < n; k++) free(paths[k]);
+    free(paths);
+    free(v);
+    print_message("fuzz.replay: %s: allocation-failure loop over %d files, "
+                  "%ld runs\n", t->name, done, runs);
+}
+
 static void test_corpus_size(void **state)
 {
     (void)state;
@@ -160,7 +228,8 @@ static void test_corpus_size(void **state)
 
 int main(void)
 {
-    struct CMUnitTest tests[FZ_MAX_TARGETS + 1];
+    struct CMUnitTest tests[2 * FZ_MAX_TARGETS + 1];
+    static char names[FZ_MAX_TARGETS][64];
     const fz_target *t;
     size_t n = 0;
     if (getenv("PZ_SOURCE_DIR") == NULL) {
@@ -168,10 +237,17 @@ int main(void)
                         "through ctest)\n");
         return 1;
     }
-    for (t = fz_targets; t->name != NULL && n < FZ_MAX_TARGETS; t++) {
+    for (t = fz_targets; t->name != NULL && n < 2 * FZ_MAX_TARGETS; t++) {
         memset(&tests[n], 0, sizeof(tests[n]));
         tests[n].name = t->name;
         tests[n].test_func = test_target;
+        tests[n].initial_state = (void *)(uintptr_t)t;
+        n++;
+        snprintf(names[n / 2], sizeof(names[0]), "%s_alloc_failures",
+                 t->name);
+        memset(&tests[n], 0, sizeof(tests[n]));
+        tests[n].name = names[n / 2];
+        tests[n].test_func = test_alloc_failures;
         tests[n].initial_state = (void *)(uintptr_t)t;
         n++;
     }
