@@ -452,10 +452,11 @@ int dsn_analysis_run(pz_ctx *c, const pz_mat *Phi, const pz_mat *Gamma,
                                        sizeof(dsn_tone_att));
     if (a->att == NULL) { st = PZ_ERR_NOMEM; goto done; }
     q = 0;
+    pz_free(c, mag);
+    mag = (double *)pz_malloc(c, 2 * (size_t)(ny * nw) + 1, sizeof(double));
+    if (mag == NULL) { st = PZ_ERR_NOMEM; goto done; }
     for (i = 0; i < ntones; i++) {
-        double *mo = mag;
-        double mc[64];
-        if (ny * nw > 64) break;
+        double *mo = mag, *mc = mag + ny * nw;
         if ((st = dsn_freq_mag(c, Phi, Eps, C, F, T, freqs[i], mo)) != PZ_OK)
             goto done;
         if ((st = dsn_freq_mag(c, Acl, Bw, Cw, Dw, T, freqs[i], mc)) != PZ_OK)
