@@ -151,11 +151,11 @@ static void test_target(void **state)
     total_bytes += bytes;
 }
 
-/* The k-th allocation loop (CHOLMOD's test habit) over corpus files
- * of each target, spread over the sizes: the k-th allocation through the context
- * fails, for k = 0, 1, ... until the input runs without reaching it; every
- * run must end with a valid status and nothing left allocated (the
- * harness checks both). */
+/* The k-th allocation loop (CHOLMOD's test habit) over corpus files of
+ * each target, spread over the sizes: the k-th allocation through the
+ * context fails, for k = 0, 1, ... until the input runs without reaching
+ * it; every run must end with a valid status and nothing left allocated
+ * (the harness checks both). */
 typedef struct sized { size_t size; char *path; } sized;
 
 static int sized_cmp(const void *a, const void *b)
