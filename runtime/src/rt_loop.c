@@ -10,11 +10,11 @@
 
 #include <stddef.h>
 
-static int rt_is_nan(double v) { return v != v; }
+static int rt_is_nan(rt_real v) { return v != v; }
 
-static int rt_is_finite(double v)
+static int rt_is_finite(rt_real v)
 {
-    return !rt_is_nan(v) && v - v == 0.0;   /* Inf - Inf is NaN */
+    return !rt_is_nan(v) && v - v == (rt_real)0;   /* Inf - Inf is NaN */
 }
 
 void rt_loop_cfg_default(rt_loop_cfg *cfg, int ny, int nu)
@@ -23,12 +23,12 @@ void rt_loop_cfg_default(rt_loop_cfg *cfg, int ny, int nu)
     cfg->ny = ny;
     cfg->nu = nu;
     for (i = 0; i < RT_MAX_NY; i++) {
-        cfg->y_min[i] = -10.0;
-        cfg->y_max[i] = 10.0;
+        cfg->y_min[i] = (rt_real)-10;
+        cfg->y_max[i] = (rt_real)10;
     }
     for (i = 0; i < RT_MAX_NU; i++) {
-        cfg->u_min[i] = -200.0;
-        cfg->u_max[i] = 200.0;
+        cfg->u_min[i] = (rt_real)-200;
+        cfg->u_max[i] = (rt_real)200;
     }
     cfg->stuck_samples = 200;
     cfg->max_dropped = 2;
@@ -51,7 +51,8 @@ int rt_loop_init(rt_loop *L, const rt_loop_cfg *cfg, const rt_hal *hal,
     for (i = 0; i < cfg->ny; i++)
         if (!(cfg->y_min[i] < cfg->y_max[i])) return -1;
     for (i = 0; i < cfg->nu; i++)
-        if (!(cfg->u_min[i] <= 0.0 && 0.0 <= cfg->u_max[i])) return -1;
+        if (!(cfg->u_min[i] <= (rt_real)0 && (rt_real)0 <= cfg->u_max[i]))
+            return -1;
     if (cfg->stuck_samples < 0 || cfg->max_dropped < 0
         || cfg->recover_samples < 0)
         return -1;
@@ -64,14 +65,14 @@ int rt_loop_init(rt_loop *L, const rt_loop_cfg *cfg, const rt_hal *hal,
     L->hal = *hal;
     L->ctrl = *ctrl;
     for (i = 0; i < cfg->ny; i++) {
-        L->y[i] = 0.0;
-        L->y_good[i] = 0.0;
-        L->y_prev[i] = 0.0;
+        L->y[i] = (rt_real)0;
+        L->y_good[i] = (rt_real)0;
+        L->y_prev[i] = (rt_real)0;
     }
     for (i = 0; i < cfg->nu; i++) {
-        L->u_cmd[i] = 0.0;
-        L->u[i] = 0.0;
-        L->u_applied[i] = 0.0;
+        L->u_cmd[i] = (rt_real)0;
+        L->u[i] = (rt_real)0;
+        L->u_applied[i] = (rt_real)0;
     }
     L->ctrl.reset(L->ctrl.s);
     return 0;
@@ -86,7 +87,7 @@ void rt_loop_enable(rt_loop *L, int on)
 void rt_loop_clear_flags(rt_loop *L) { L->flags = 0; }
 
 /* Check one raw sample of sensor i; returns its fault bits. */
-static uint32_t rt_check_sample(rt_loop *L, int i, double v)
+static uint32_t rt_check_sample(rt_loop *L, int i, rt_real v)
 {
     uint32_t bits = 0;
     if (rt_is_nan(v)) {
@@ -108,7 +109,7 @@ static uint32_t rt_check_sample(rt_loop *L, int i, double v)
 uint32_t rt_loop_tick(rt_loop *L)
 {
     const int ny = L->cfg.ny, nu = L->cfg.nu;
-    double raw[RT_MAX_NY];
+    rt_real raw[RT_MAX_NY];
     uint32_t act = 0, fault;
     int i;
 
@@ -160,8 +161,8 @@ uint32_t rt_loop_tick(rt_loop *L)
     if (!L->enabled || L->safe) {
         /* 4. control off or safe state: u = 0, controller frozen */
         for (i = 0; i < nu; i++) {
-            L->u_cmd[i] = 0.0;
-            L->u[i] = 0.0;
+            L->u_cmd[i] = (rt_real)0;
+            L->u[i] = (rt_real)0;
         }
         if (L->hal.write(L->hal.user, L->u, L->u_applied) != 0) {
             act |= RT_F_WRITE;
@@ -172,9 +173,9 @@ uint32_t rt_loop_tick(rt_loop *L)
         int sat = 0;
         L->ctrl.output(L->ctrl.s, L->y, L->u_cmd);
         for (i = 0; i < nu; i++) {
-            double v = L->u_cmd[i];
+            rt_real v = L->u_cmd[i];
             if (!rt_is_finite(v)) {
-                v = 0.0;                      /* a broken output: off */
+                v = (rt_real)0;                      /* a broken output: off */
                 act |= RT_F_CTRL;
             } else if (v > L->cfg.u_max[i]) {
                 v = L->cfg.u_max[i];

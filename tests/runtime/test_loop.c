@@ -11,6 +11,8 @@
 #include "pz_test.h"
 
 #include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "runtime/rt_loop.h"
@@ -316,6 +318,54 @@ static void test_init_refuses(void **state)
     assert_int_equal(rt_loop_init(&f.L, &cfg, &f.L.hal, &f.L.ctrl), -1);
 }
 
+/* The loop is target code: it compiles on its own as C99 with the strict
+ * flags, in double and in float (RT_REAL), and references no external
+ * symbol but memcpy, memmove and memset, which GCC may emit for struct
+ * copies and which it requires of every freestanding environment (GCC
+ * manual, "C Language Standards"): no heap, stdio or libm; with
+ * arm-none-eabi-gcc
+ * (when installed) also for a Cortex-M4F (float, hard FPU: nothing else)
+ * and a Cortex-M3 (float in software: libgcc's __aeabi_f* helpers). */
+static int sh(const char *cmd)
+{
+    int rc = system(cmd);
+    if (rc != 0) print_error("command failed (%d): %s\n", rc, cmd);
+    return rc;
+}
+
+static void compile_one(const char *cc, const char *flags, const char *tag,
+                        const char *allowed)
+{
+    char cmd[20000], src[4096], out[4096];
+    snprintf(src, sizeof src, "%s", pz_test_src("runtime/src/rt_loop.c"));
+    snprintf(out, sizeof out, "%s/rt_loop_%s.o", pz_test_tmpdir(tag), tag);
+    snprintf(cmd, sizeof cmd, "%s -std=c99 -O2 -Wall -Wextra -Wpedantic "
+             "-Wconversion -Wshadow -Werror %s -I%s/runtime/include -c '%s' "
+             "-o '%s' && test -z \"$(%s -u '%s' | grep -v -E "
+             "' (memcpy|memmove|memset%s)$')\"", cc, flags,
+             getenv("PZ_SOURCE_DIR") ? getenv("PZ_SOURCE_DIR") : ".", src, out,
+             strncmp(cc, "arm", 3) == 0 ? "arm-none-eabi-nm" : "nm", out,
+             allowed);
+    assert_int_equal(sh(cmd), 0);
+}
+
+static void test_target_build(void **state)
+{
+    (void)state;
+    compile_one("cc", "", "host_double", "");
+    compile_one("cc", "-DRT_REAL=float -Wdouble-promotion", "host_float", "");
+    if (system("command -v arm-none-eabi-gcc > /dev/null 2>&1") != 0) {
+        print_message("arm-none-eabi-gcc not installed: Cortex-M builds "
+                      "not checked\n");
+        return;
+    }
+    compile_one("arm-none-eabi-gcc", "-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 "
+                "-mfloat-abi=hard -DRT_REAL=float -Wdouble-promotion", "m4f", "");
+    /* no FPU: the sample checks use libgcc's soft-float compares */
+    compile_one("arm-none-eabi-gcc", "-mcpu=cortex-m3 -mthumb -DRT_REAL=float "
+                "-Wdouble-promotion", "m3", "|__aeabi_f[a-z0-9]+");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -328,6 +378,7 @@ int main(void)
         cmocka_unit_test(test_overrun),
         cmocka_unit_test(test_bad_output),
         cmocka_unit_test(test_init_refuses),
+        cmocka_unit_test(test_target_build),
     };
     return cmocka_run_group_tests_name("runtime.loop", tests, NULL, NULL);
 }

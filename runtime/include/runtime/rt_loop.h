@@ -40,6 +40,14 @@
 extern "C" {
 #endif
 
+/* The sample type of the loop: double unless the build defines RT_REAL
+ * (float on an FPU-single target such as the Cortex-M4F).  The host side
+ * (simulator, stage) is built with double. */
+#ifndef RT_REAL
+#define RT_REAL double
+#endif
+typedef RT_REAL rt_real;
+
 #define RT_MAX_NY 16   /* sensors the loop handles                          */
 #define RT_MAX_NU 16   /* actuators                                         */
 
@@ -66,11 +74,11 @@ typedef struct rt_hal {
     void *user;
     /* Sample every sensor: y[0..ny) in volts at the ADC input.  Returns 0,
      * or nonzero when the sample is lost (y untouched). */
-    int (*read)(void *user, double *y);
+    int (*read)(void *user, rt_real *y);
     /* Write every actuator: u[0..nu) commanded patch volts; u_applied gets
      * the values actually applied (after DAC quantization and amplifier
      * limit).  Returns 0, or nonzero when the write failed. */
-    int (*write)(void *user, const double *u, double *u_applied);
+    int (*write)(void *user, const rt_real *u, rt_real *u_applied);
     /* Block until the next tick.  Returns the number of ticks missed since
      * the last call (0: on time), or a negative value on failure. */
     long (*wait)(void *user);
@@ -82,17 +90,17 @@ typedef struct rt_ctrl {
     void *s;                                  /* controller state          */
     int ny, nu;
     void (*reset)(void *s);
-    void (*output)(void *s, const double *y, double *u);
-    void (*update)(void *s, const double *y, const double *u_applied);
+    void (*output)(void *s, const rt_real *y, rt_real *u);
+    void (*update)(void *s, const rt_real *y, const rt_real *u_applied);
     uint32_t (*status)(const void *s);        /* may be NULL               */
 } rt_ctrl;
 
 typedef struct rt_loop_cfg {
     int ny, nu;                     /* <= RT_MAX_NY, RT_MAX_NU               */
-    double y_min[RT_MAX_NY];        /* valid sample y_min < y < y_max (V):   */
-    double y_max[RT_MAX_NY];        /*  the ADC rails are out of range       */
-    double u_min[RT_MAX_NU];        /* actuator limits (patch V)             */
-    double u_max[RT_MAX_NU];
+    rt_real y_min[RT_MAX_NY];       /* valid sample y_min < y < y_max (V):   */
+    rt_real y_max[RT_MAX_NY];       /*  the ADC rails are out of range       */
+    rt_real u_min[RT_MAX_NU];       /* actuator limits (patch V)             */
+    rt_real u_max[RT_MAX_NU];
     long stuck_samples;             /* identical samples = stuck; 0: off     */
     long max_dropped;               /* dropped reads held before a fault     */
     long recover_samples;           /* good ticks before leaving safe state  */
@@ -107,15 +115,15 @@ typedef struct rt_loop {
     int safe;                       /* in the safe state                     */
     uint32_t flags;                 /* sticky RT_F_* bits                    */
     uint32_t active;                /* RT_F_* bits of the last tick          */
-    double y[RT_MAX_NY];            /* the sample the controller used        */
-    double y_good[RT_MAX_NY];       /* last good sample (held when dropped)  */
-    double y_prev[RT_MAX_NY];       /* previous raw sample (stuck detection) */
+    rt_real y[RT_MAX_NY];           /* the sample the controller used        */
+    rt_real y_good[RT_MAX_NY];      /* last good sample (held when dropped)  */
+    rt_real y_prev[RT_MAX_NY];      /* previous raw sample (stuck detection) */
     long same[RT_MAX_NY];           /* ticks the sample has repeated         */
     long dropped_run;               /* consecutive dropped reads             */
     long good_run;                  /* consecutive good ticks in safe state  */
-    double u_cmd[RT_MAX_NU];        /* controller output, before clipping    */
-    double u[RT_MAX_NU];            /* written (clipped) command             */
-    double u_applied[RT_MAX_NU];    /* what the HAL says was applied         */
+    rt_real u_cmd[RT_MAX_NU];       /* controller output, before clipping    */
+    rt_real u[RT_MAX_NU];           /* written (clipped) command             */
+    rt_real u_applied[RT_MAX_NU];   /* what the HAL says was applied         */
     /* counters since rt_loop_init */
     long ticks, nan_count, range_count, stuck_count, dropped_count;
     long dropout_count, sat_count, overrun_count, safe_entries, safe_ticks;
