@@ -95,14 +95,26 @@ def scipy_worker(kpath, mpath, k, sigma, tol):
 
 
 def residuals(K, M, w, V):
+    """The residual rd_modes_compute reports (reduce/modes.h): relative
+    ||K phi - lambda M phi|| / (||K phi|| + |lambda| ||M phi||), and for a
+    rigid-body mode (|lambda| <= 1e-12 max K_jj/M_jj, whose K phi is
+    rounding noise) the backward error
+    ||K phi - lambda M phi|| / ((||K||_1 + |lambda| ||M||_1) ||phi||)."""
     import numpy as np
+    import scipy.sparse.linalg as sla
     KV = K @ V
     MV = M @ V
+    rmax = float(np.max(K.diagonal() / M.diagonal()))
+    kn = sla.norm(K, 1)
+    mn = sla.norm(M, 1)
     r = []
     for i in range(len(w)):
-        d = KV[:, i] - w[i] * MV[:, i]
-        r.append(float(np.linalg.norm(d) / (np.linalg.norm(KV[:, i]) +
-                                            abs(w[i]) * np.linalg.norm(MV[:, i]))))
+        d = np.linalg.norm(KV[:, i] - w[i] * MV[:, i])
+        if abs(w[i]) <= 1e-12 * rmax:
+            r.append(float(d / ((kn + abs(w[i]) * mn) * np.linalg.norm(V[:, i]))))
+        else:
+            r.append(float(d / (np.linalg.norm(KV[:, i]) +
+                                abs(w[i]) * np.linalg.norm(MV[:, i]))))
     return r
 
 
@@ -138,8 +150,12 @@ def main():
 
     exe = compile_driver(a.build)
     env = dict(os.environ)
-    env.setdefault("OMP_NUM_THREADS", "2")
-    env.setdefault("OPENBLAS_NUM_THREADS", "2")
+    # one BLAS thread for both solvers: on the shared 2-core machine two
+    # threads spin in sched_yield (measured: 7.2 s with 1, 10.3 s with 2 at
+    # 4e4 DOF, k = 50); set OPENBLAS_NUM_THREADS to override
+    env.setdefault("OMP_NUM_THREADS", "1")
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
+    os.environ.update({k: env[k] for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")})
     models = []
     tmp = tempfile.mkdtemp(prefix="rdbench")
     if a.K:
@@ -157,6 +173,7 @@ def main():
     for name, kp, mp in models:
         size_km = os.path.getsize(kp) + os.path.getsize(mp)
         for k in a.k:
+            load = os.getloadavg()[0]
             out, wall = run_measured(wrap_rss([exe, kp, mp, str(k), "0", "1e-6",
                                                "1" if a.free else "0"]), env)
             ours = last_json(out)
@@ -166,6 +183,7 @@ def main():
             mem_kmf = (12 * (ours["nnz_K"] + ours["nnz_M"]) +
                        8.5 * ours["factor_nnz"]) / 2**20
             row = {"model": name, "n": ours["n"], "k": k, "kept": len(ours["freq_hz"]),
+                   "load": load,
                    "nruns": ours["nruns"],
                    "ours_t": ours["t_total"], "ours_wall": wall,
                    "ours_eig_t": ours["t_factor"] + ours["t_lanczos"],
@@ -211,17 +229,23 @@ def write_md(path, rows):
              "that proves no mode is missed. scipy: `eigsh(K, k, M, sigma, "
              "tol=1e-10)` (ARPACK, SuperLU), time of the call only (matrices "
              "already read). Residual: max over pairs of "
-             "||K phi - lambda M phi|| / (||K phi|| + |lambda| ||M phi||). "
+             "||K phi - lambda M phi|| / (||K phi|| + |lambda| ||M phi||) "
+             "(the backward error for rigid-body modes, as reduce/modes.h), "
+             "computed the same way for both solvers. "
              "Memory: peak RSS of the process; 'K+M+L' the bytes of K, M "
-             "and the Cholesky factor.", "",
-             "| model | DOF | k (kept) | ours total s | ours eig s | inertia s | scipy s "
+             "and the Cholesky factor. 'load': the 1-minute load average "
+             "when the row started (other engineers share the 2 cores: "
+             "absolute times vary by 2x between rows; the ratio is taken "
+             "run after run). 'kept' > k: a degenerate partner of the k-th "
+             "mode kept too.", "",
+             "| model | DOF | load | k (kept) | ours total s | ours eig s | inertia s | scipy s "
              "| ratio scipy/ours | ours RSS MB | K+M+L MB | scipy RSS MB "
              "| ours residual | scipy residual | max rel. freq. diff |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         sc = "scipy_t" in r
-        lines.append("| {} | {} | {} ({}) | {:.2f} | {:.2f} | {:.2f} | {} | {} | {:.0f} | {:.0f} | {} | {:.1e} | {} | {} |".format(
-            r["model"], r["n"], r["k"], r.get("kept", r["k"]), r["ours_t"], r["ours_eig_t"], r["t_inertia"],
+        lines.append("| {} | {} | {:.1f} | {} ({}) | {:.2f} | {:.2f} | {:.2f} | {} | {} | {:.0f} | {:.0f} | {} | {:.1e} | {} | {} |".format(
+            r["model"], r["n"], r.get("load", 0.0), r["k"], r.get("kept", r["k"]), r["ours_t"], r["ours_eig_t"], r["t_inertia"],
             f"{r['scipy_t']:.2f}" if sc else "-",
             f"{r['scipy_t'] / r['ours_t']:.1f}" if sc else "-",
             r["ours_rss"], r["kmf_mb"],
