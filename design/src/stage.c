@@ -88,6 +88,15 @@ static int read_weight(pz_ctx *c, const pz_case *cs, const char *path,
             w->kind = DSN_W_IDENTITY;
             return PZ_OK;
         }
+        {
+            char *end = NULL;
+            (void)strtod(n->str, &end);
+            if (n->quoted || end == n->str || *end != '\0')
+                return PZ_ERROR(c, PZ_ERR_INPUT, "%s: %s = %s: must be "
+                                "identity, a number (times I), a list "
+                                "(diagonal) or a list of rows", where, path,
+                                n->str);
+        }
         w->kind = DSN_W_SCALAR;
         return pz_ynode_real(c, cs->doc, n, path, &w->s);
     }

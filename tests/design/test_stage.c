@@ -210,6 +210,14 @@ static void test_stage_bad_case(void **state)
                                   NULL, 0, &ran),
                       PZ_ERR_INPUT, "design.R|positive definite");
     pz_ctx_clear(c);
+    /* a weight that is a word */
+    assert_status_msg(c, run_case(c, dir,
+                                  "design:\n  actuators: [A2R]\n"
+                                  "  sensors: [S2L]\n  frequencies: [9.573]\n"
+                                  "  R: heavy\n",
+                                  NULL, 0, &ran),
+                      PZ_ERR_INPUT, "design.R|heavy|identity, a number");
+    pz_ctx_clear(c);
     /* no reduce folder */
     assert_int_equal(pz_rmtree(c, out), PZ_OK);
     assert_status_msg(c, run_case(c, dir, case_paper, NULL, 0, &ran),
