@@ -188,6 +188,7 @@ def main():
                    "ours_t": ours["t_total"], "ours_wall": wall,
                    "ours_eig_t": ours["t_factor"] + ours["t_lanczos"],
                    "t_inertia": ours["t_inertia"],
+                   "t_solve": ours.get("t_solve", 0.0),
                    "ours_rss": ours["child_maxrss_kb"] / 1024,
                    "ours_res": ours["max_resid"], "nops": ours["nops"],
                    "kmf_mb": mem_kmf, "sigma": sigma,
@@ -238,14 +239,15 @@ def write_md(path, rows):
              "absolute times vary by 2x between rows; the ratio is taken "
              "run after run). 'kept' > k: a degenerate partner of the k-th "
              "mode kept too.", "",
-             "| model | DOF | load | k (kept) | ours total s | ours eig s | inertia s | scipy s "
+             "| model | DOF | load | k (kept) | ours total s | ours eig s | of which solves s | inertia s | scipy s "
              "| ratio scipy/ours | ours RSS MB | K+M+L MB | scipy RSS MB "
              "| ours residual | scipy residual | max rel. freq. diff |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         sc = "scipy_t" in r
-        lines.append("| {} | {} | {:.1f} | {} ({}) | {:.2f} | {:.2f} | {:.2f} | {} | {} | {:.0f} | {:.0f} | {} | {:.1e} | {} | {} |".format(
-            r["model"], r["n"], r.get("load", 0.0), r["k"], r.get("kept", r["k"]), r["ours_t"], r["ours_eig_t"], r["t_inertia"],
+        lines.append("| {} | {} | {:.1f} | {} ({}) | {:.2f} | {:.2f} | {} | {:.2f} | {} | {} | {:.0f} | {:.0f} | {} | {:.1e} | {} | {} |".format(
+            r["model"], r["n"], r.get("load", 0.0), r["k"], r.get("kept", r["k"]), r["ours_t"], r["ours_eig_t"],
+            f"{r['t_solve']:.2f}" if r.get("t_solve") else "-", r["t_inertia"],
             f"{r['scipy_t']:.2f}" if sc else "-",
             f"{r['scipy_t'] / r['ours_t']:.1f}" if sc else "-",
             r["ours_rss"], r["kmf_mb"],

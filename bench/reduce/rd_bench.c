@@ -56,12 +56,14 @@ int main(int argc, char **argv)
     }
     getrusage(RUSAGE_SELF, &ru);
     printf("{\"n\": %d, \"k\": %d, \"t_read\": %.4f, \"t_total\": %.4f,"
-           " \"t_factor\": %.4f, \"t_lanczos\": %.4f, \"t_inertia\": %.4f,"
+           " \"t_factor\": %.4f, \"t_lanczos\": %.4f, \"t_solve\": %.4f,"
+           " \"t_inertia\": %.4f,"
            " \"nops\": %ld, \"nruns\": %d, \"sigma\": %.17g,"
            " \"max_resid\": %.3e, \"orth\": %.3e, \"factor_nnz\": %.0f,"
            " \"nnz_K\": %lld, \"nnz_M\": %lld, \"maxrss_kb\": %ld,"
            " \"freq_hz\": [",
            md->n, md->r, t_read, md->t_total, md->t_factor, md->t_lanczos,
+           md->t_solve,
            md->t_inertia, md->nops, md->nruns, md->sigma, md->max_resid,
            md->orth, md->factor_nnz, (long long)K->p[K->n],
            (long long)M->p[M->n], ru.ru_maxrss);

@@ -20,6 +20,7 @@
 // in rd_lanczos_run and returned as a status.  Spectra and Eigen allocate
 // with operator new: that memory (the n x ncv basis) is not counted in the
 // context.
+#include <chrono>
 #include <cstring>
 #include <exception>
 #include <new>
@@ -69,17 +70,22 @@ public:
             w_.noalias() -= MD * h_;
             rhs = w_.data();
         }
+        auto t0 = std::chrono::steady_clock::now();
         int st = rd_factor_solve(in_->F, rhs, y_out, 1);
+        t_solve_ += std::chrono::duration<double>(
+                        std::chrono::steady_clock::now() - t0).count();
         if (st != PZ_OK) throw rd_solve_error(st);
         ++nops_;
     }
     long nops() const { return nops_; }
+    double t_solve() const { return t_solve_; }
 
 private:
     const rd_lanczos_in *in_;
     Eigen::Index n_;
     mutable Eigen::VectorXd w_, h_;
     mutable long nops_ = 0;
+    mutable double t_solve_ = 0.0;
 };
 
 // y = M x (symmetric lower CSC), the B operator and the inner product.
@@ -118,13 +124,14 @@ private:
 
 extern "C" int rd_lanczos_run(pz_ctx *c, const rd_lanczos_in *in,
                               double *lambda, pz_mat **V, int *nconv,
-                              long *nops)
+                              long *nops, double *t_solve)
 {
     int st = PZ_OK;
     pz_mat *W = nullptr;
     *V = nullptr;
     *nconv = 0;
     *nops = 0;
+    *t_solve = 0.0;
     try {
         const Eigen::Index n = in->M->n;
         RdShiftOp op(in, n);
@@ -137,6 +144,7 @@ extern "C" int rd_lanczos_run(pz_ctx *c, const rd_lanczos_in *in,
         eigs.compute(Spectra::SortRule::LargestMagn, in->maxit, in->tol,
                      Spectra::SortRule::SmallestAlge);
         *nops = op.nops();
+        *t_solve = op.t_solve();
         Eigen::VectorXd ev = eigs.eigenvalues();
         Eigen::MatrixXd evec = eigs.eigenvectors();
         const int k = static_cast<int>(ev.size());

@@ -340,6 +340,7 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         rd_lanczos_in in;
         int nconv = 0, nev = need, below;
         long nops = 0;
+        double tsol = 0.0;
 
         if (F == NULL) {                 /* first run, or freed for MUMPS */
             st = rd_factor_shifted(c, K, M, sigma, &F, R);
@@ -369,8 +370,9 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
             in.Mdefl = MPhi;
         }
         t = rd_now();
-        st = rd_lanczos_run(c, &in, lrun, &V, &nconv, &nops);
+        st = rd_lanczos_run(c, &in, lrun, &V, &nconv, &nops, &tsol);
         R->t_lanczos += rd_now() - t;
+        R->t_solve += tsol;
         R->nops += nops;
         R->nruns++;
         pz_log(c, 2, "reduce: Lanczos run %d: %d of %d pairs, %ld solves,"

@@ -88,11 +88,12 @@ typedef struct rd_lanczos_in {
  * defl the operator is (K - sigma M)^{-1} M (I - defl defl' M), so the
  * deflated vectors' eigenvalues are mapped to 0 and not found again.
  * lambda (nev) ascending, *V a new n x nconv matrix (M-orthonormal up to
- * rounding), *nconv converged pairs (<= nev), *nops operator applications.
+ * rounding), *nconv converged pairs (<= nev), *nops operator applications,
+ * *t_solve the seconds spent in them (the rest is Spectra's own work).
  * Spectra's exceptions are caught here: PZ_ERR_NOMEM for std::bad_alloc,
  * PZ_ERR_INTERNAL otherwise; a solve failure keeps its status. */
 int rd_lanczos_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
-                   pz_mat **V, int *nconv, long *nops);
+                   pz_mat **V, int *nconv, long *nops, double *t_solve);
 
 #ifdef __cplusplus
 }

@@ -100,6 +100,7 @@ typedef struct rd_modes {
     double factor_nnz;       /* entries of the Cholesky factor               */
     double t_factor;         /* seconds: CHOLMOD analyze + factorize         */
     double t_lanczos;        /* seconds: Lanczos runs                        */
+    double t_solve;          /* seconds: of which in the solves with L L'    */
     double t_inertia;        /* seconds: MUMPS inertia counts                */
     double t_total;          /* seconds: the whole call                      */
 } rd_modes;
