@@ -97,9 +97,9 @@ static int rd_blame(pz_ctx *c, const pz_case *cs, const char *path, int st)
     return st;
 }
 
-/* The names of a signal map of fe's manifest ({u1: "A1L [V]", ...}): new
- * array of k strings (the channel names, before " ["), owned by the caller
- * (pz_free each and the array); *node the map (may be NULL). */
+/* The names of a signal map of fe's manifest ({u1: "A1L [V]", ...}, or a
+ * list such as data.patches: [A1L_1, ...]): k channel names (before " [")
+ * in out (rd_names_free); *node the map or list (may be NULL). */
 typedef struct rd_names_t {
     char **v;              /* k channel names                              */
     int k;
@@ -115,9 +115,9 @@ static int rd_names(pz_ctx *c, const pz_stage_in *in, const char *key,
     out->v = NULL;
     out->k = 0;
     *node = m;
-    if (m != NULL && m->kind != PZ_Y_MAP)
+    if (m != NULL && m->kind == PZ_Y_SCALAR)
         return PZ_ERROR(c, PZ_ERR_INPUT, "%s/manifest.yaml: data.%s is not a"
-                        " mapping of signal names", in->dir, key);
+                        " mapping or list of signal names", in->dir, key);
     if (want >= 0 && k != want)
         return PZ_ERROR(c, PZ_ERR_INPUT, "%s/manifest.yaml: data.%s names %d"
                         " signals, the matrix has %d: fe artifacts are"
@@ -125,7 +125,9 @@ static int rd_names(pz_ctx *c, const pz_stage_in *in, const char *key,
     v = (char **)pz_calloc(c, (size_t)(k > 0 ? k : 1), sizeof *v);
     if (v == NULL) return PZ_ERR_NOMEM;
     for (int j = 0; j < k; j++) {
-        const char *s = m->vals[j]->str ? m->vals[j]->str : m->keys[j]->str;
+        /* a mapping {u1: "A1L [V]"} or a list [A1L_1, ...]: the value */
+        const char *s = m->vals[j]->str ? m->vals[j]->str
+                        : (m->kind == PZ_Y_MAP ? m->keys[j]->str : "?");
         const char *b = strstr(s, " [");
         size_t len = b ? (size_t)(b - s) : strlen(s);
         v[j] = (char *)pz_malloc(c, len + 1, 1);

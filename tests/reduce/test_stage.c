@@ -97,6 +97,14 @@ static void make_fe(pz_ctx *c, const char *outdir, int nnames,
         assert_int_equal(pz_ymap_set_str(c, man, key, val), PZ_OK);
     }
     assert_int_equal(pz_ymap_set_str(c, man, "data.measurements.m1", "P1 [m]"), PZ_OK);
+    {                                     /* patch names as a list */
+        pz_ynode *seq = pz_ynode_new_seq(c);
+        assert_non_null(seq);
+        assert_int_equal(pz_yseq_push(c, seq, pz_ynode_new_str(c, "A1_1")), PZ_OK);
+        assert_int_equal(pz_yseq_push(c, seq, pz_ynode_new_str(c, "A2_1")), PZ_OK);
+        assert_int_equal(pz_yseq_push(c, seq, pz_ynode_new_str(c, "S1_1")), PZ_OK);
+        assert_int_equal(pz_ymap_set_at(c, man, "data.patches", seq), PZ_OK);
+    }
     assert_int_equal(pz_stage_record(c, &fe_stage, cs, outdir, &rec), PZ_OK);
     assert_int_equal(pz_stage_commit(c, &w, "chain", rec), PZ_OK);
     pz_record_free(c, &rec);
@@ -180,7 +188,7 @@ static void test_stage_writes_artifacts(void **state)
     {
         pz_ydoc *doc = NULL;
         assert_int_equal(pz_yaml_load_file(c, p, &doc), PZ_OK);
-        assert_non_null(pz_ynode_at(doc->root, "patches.patch3.score_drive"));
+        assert_non_null(pz_ynode_at(doc->root, "patches.S1_1.score_drive"));
         assert_non_null(pz_ynode_at(doc->root, "sensors.S1.sense"));
         assert_int_equal(pz_ynode_at(doc->root, "modes")->n, 2);
         pz_ydoc_free(c, &doc);
