@@ -128,9 +128,9 @@ static void cg_emit_array_f64(sbuf *b, const double *v, int n, int isfloat,
     sb_add(b, "{", 1);
     for (j = 0; j < n; j++) {
         fmt_real(num, sizeof num, v[j], isfloat);
-        if (j && j % 2 == 0)
-            sb_printf(b, "\n%s ", indent);
-        sb_printf(b, "%s%s", num, j + 1 < n ? ", " : "");
+        if (j)
+            sb_printf(b, j % 2 == 0 ? ",\n%s " : ", ", indent);
+        sb_printf(b, "%s", num);
     }
     sb_add(b, "}", 1);
 }
@@ -143,9 +143,9 @@ static void cg_emit_array_q(sbuf *b, const int64_t *q, int n, int f,
     int j;
     sb_add(b, "{", 1);
     for (j = 0; j < n; j++) {
-        if (j && j % 4 == 0)
-            sb_printf(b, "\n%s ", indent);
-        sb_printf(b, "%lld%s", (long long)q[j], j + 1 < n ? ", " : "");
+        if (j)
+            sb_printf(b, j % 4 == 0 ? ",\n%s " : ", ", indent);
+        sb_printf(b, "%lld", (long long)q[j]);
     }
     sb_printf(b, "}");
     if (n > 2)
@@ -159,8 +159,8 @@ static void cg_emit_array_q(sbuf *b, const int64_t *q, int n, int f,
 /* ---- templates -------------------------------------------------------- */
 
 typedef struct kv {
-    const char *k[48];
-    char *v[48];
+    const char *k[64];
+    char *v[64];
     int n;
 } kv;
 
@@ -181,7 +181,7 @@ static int kv_set(pz_ctx *c, kv *t, const char *key, const char *fmt, ...)
 {
     char tmp[512];
     va_list ap;
-    if (t->n >= 48)
+    if (t->n >= 64)
         return PZ_ERROR(c, PZ_ERR_INTERNAL, "too many template keys");
     va_start(ap, fmt);
     vsnprintf(tmp, sizeof tmp, fmt, ap);
@@ -199,7 +199,7 @@ static int kv_take(pz_ctx *c, kv *t, const char *key, sbuf *b)
 {
     if (b->err)
         return b->err;
-    if (t->n >= 48)
+    if (t->n >= 64)
         return PZ_ERROR(c, PZ_ERR_INTERNAL, "too many template keys");
     t->k[t->n] = key;
     t->v[t->n] = b->p ? b->p : pz_strdup(c, "");
@@ -467,6 +467,162 @@ static int check_prefix(pz_ctx *c, const char *prefix)
     return PZ_OK;
 }
 
+/* ---- unrolled fixed-point step ----------------------------------------- */
+
+/* Append "+ (int64_t)TB-><tab>[row][j] * <src>" for the nonzero q[j];
+ * returns the number of terms. */
+static int emit_terms(sbuf *b, const char *tab, int row, const int64_t *q,
+                      int n, const char *const *src, int *first)
+{
+    int j, k = 0;
+    for (j = 0; j < n; j++) {
+        if (q[j] == 0)
+            continue;
+        sb_printf(b, "%s(int64_t)TB->%s[%d][%d] * %s",
+                  *first ? "\n            " : "\n            + ", tab, row, j,
+                  src[j]);
+        *first = 0;
+        k++;
+    }
+    return k;
+}
+
+/* "acc" or "acc * 2^sh" (a multiplication, never a shift of a possibly
+ * negative value), with "+ " unless first. */
+static void emit_aligned(sbuf *b, const char *acc, int sh, int first)
+{
+    sb_printf(b, "%s%s", first ? "" : "\n              + ", acc);
+    if (sh > 0)
+        sb_printf(b, " * INT64_C(%lld)", (long long)((int64_t)1 << sh));
+}
+
+/* One row's increment into variable dv: the groups, aligned by constant
+ * powers of two, one rounding. */
+static void emit_row(sbuf *b, const cg_impl *im, int i, const char *dv,
+                     const char *x0, const char *x1, int resonator)
+{
+    const char *sa[2], *sy[64], *sg[64];
+    char ybuf[64][16], gbuf[64][16];
+    int64_t qa[2];
+    int j, first, na, nb, ng, F = im->F[i];
+    int ny = im->ny, nu = im->nu;
+    sa[0] = x0;
+    sa[1] = x1;
+    for (j = 0; j < ny && j < 64; j++) {
+        snprintf(ybuf[j], sizeof ybuf[j], "y[%d]", j);
+        sy[j] = ybuf[j];
+    }
+    for (j = 0; j < nu && j < 64; j++) {
+        snprintf(gbuf[j], sizeof gbuf[j], "du[%d]", j);
+        sg[j] = gbuf[j];
+    }
+    if (resonator) {
+        int64_t hi, lo;
+        resonator_split(im, i, &hi, &lo);
+        qa[0] = hi;
+        qa[1] = lo;
+    } else {
+        qa[0] = im->qa[2 * i];
+        qa[1] = im->qa[2 * i + 1];
+    }
+    sb_printf(b, "    {   /* row %d: F = %d */\n", i, F);
+    first = 1;
+    sb_printf(b, "        int64_t aa =");
+    na = emit_terms(b, "a", i, qa, 2, sa, &first);
+    sb_printf(b, "%s;\n", na ? "" : " 0");
+    first = 1;
+    sb_printf(b, "        int64_t ab =");
+    nb = emit_terms(b, "b", i, im->qb + (size_t)i * ny, ny, sy, &first);
+    sb_printf(b, "%s;\n", nb ? "" : " 0");
+    first = 1;
+    sb_printf(b, "        int64_t ag =");
+    ng = emit_terms(b, "g", i, im->qg + (size_t)i * nu, nu, sg, &first);
+    sb_printf(b, "%s;\n", ng ? "" : " 0");
+    sb_printf(b, "        %s = (", dv);
+    emit_aligned(b, "aa", F - im->fa[i], 1);
+    emit_aligned(b, "ab", F - im->fb[i], 0);
+    if (ng)
+        emit_aligned(b, "ag", F - im->fg[i], 0);
+    else
+        sb_printf(b, "\n              + ag");
+    sb_printf(b, "\n              + INT64_C(%lld)) >> %d;\n    }\n",
+              (long long)((int64_t)1 << (F - 1)), F);
+}
+
+static void emit_fixed_bodies(sbuf *ob, sbuf *ub, const cg_impl *im,
+                              const char *up, const char *statet,
+                              const char *sigt)
+{
+    int m, k, j, nz = im->nz, ny = im->ny;
+    const char *sx[256], *sy[64];
+    char xbuf[256][16], ybuf[64][16];
+    for (j = 0; j < nz && j < 256; j++) {
+        snprintf(xbuf[j], sizeof xbuf[j], "x[%d]", j);
+        sx[j] = xbuf[j];
+    }
+    for (j = 0; j < ny && j < 64; j++) {
+        snprintf(ybuf[j], sizeof ybuf[j], "y[%d]", j);
+        sy[j] = ybuf[j];
+    }
+    for (m = 0; m < im->nu; m++) {
+        int first = 1, F = im->Fu[m];
+        sb_printf(ob, "    {   /* output %d: Fu = %d */\n        int64_t ac =",
+                  m, F);
+        if (!emit_terms(ob, "c", m, im->qc + (size_t)m * nz, nz, sx, &first))
+            sb_printf(ob, " 0");
+        sb_printf(ob, ";\n        int64_t ad =");
+        first = 1;
+        if (!emit_terms(ob, "d", m, im->qd + (size_t)m * ny, ny, sy, &first))
+            sb_printf(ob, " 0");
+        sb_printf(ob, ";\n        v = (");
+        emit_aligned(ob, "ac", F - im->fc[m], 1);
+        emit_aligned(ob, "ad", F - im->fd[m], 0);
+        sb_printf(ob, "\n              + INT64_C(%lld)) >> %d;\n"
+                  "        v = sat_(v, WIDE, &none, 0u);\n"
+                  "        s->ulin[%d] = v;\n"
+                  "        u[%d] = (%s)sat_(v, TB->ulim, &s->status,\n"
+                  "                          %s_ST_SAT_U | %s_ST_SAT_U_ANY);\n"
+                  "    }\n",
+                  (long long)((int64_t)1 << (F - 1)), F, m, m, sigt, up, up);
+    }
+    for (k = 0; k < im->nblk; k++) {
+        int i = im->bstart[k];
+        char a0[48], a1[48], b0[48];
+        snprintf(a0, sizeof a0, "x[%d]", i);
+        snprintf(a1, sizeof a1, "x[%d]", i + 1);
+        if (im->bkind[k] == CG_BLK_REAL) {
+            sb_printf(ub, "    /* block %d: real pole, state %d */\n", k + 1, i);
+            emit_row(ub, im, i, "d0", a0, "0", 0);
+            sb_printf(ub, "    x[%d] = (%s)sat_(x[%d] + d0, XMAX, &s->status, "
+                      "%s_ST_SAT_X);\n", i, statet, i, up);
+        } else if (im->bkind[k] == CG_BLK_PAIR) {
+            sb_printf(ub, "    /* block %d: normal pair, states %d, %d */\n",
+                      k + 1, i, i + 1);
+            emit_row(ub, im, i, "d0", a0, a1, 0);
+            emit_row(ub, im, i + 1, "d1", a0, a1, 0);
+            sb_printf(ub, "    x[%d] = (%s)sat_(x[%d] + d0, XMAX, &s->status, "
+                      "%s_ST_SAT_X);\n", i, statet, i, up);
+            sb_printf(ub, "    x[%d] = (%s)sat_(x[%d] + d1, XMAX, &s->status, "
+                      "%s_ST_SAT_X);\n", i + 1, statet, i + 1, up);
+        } else {
+            sb_printf(ub, "    /* block %d: resonator (magic circle), states "
+                      "%d, %d;\n       row 2 uses the new x1 */\n", k + 1, i,
+                      i + 1);
+            snprintf(b0, sizeof b0, "((int64_t)x[%d] * INT64_C(%lld))", i + 1,
+                     (long long)((int64_t)1 << im->esplit));
+            emit_row(ub, im, i, "d0", im->esplit ? b0 : a1, a1, 1);
+            sb_printf(ub, "    x[%d] = (%s)sat_(x[%d] + d0, XMAX, &s->status, "
+                      "%s_ST_SAT_X);\n", i, statet, i, up);
+            snprintf(b0, sizeof b0, "((int64_t)x[%d] * INT64_C(%lld))", i,
+                     (long long)((int64_t)1 << im->esplit));
+            emit_row(ub, im, i + 1, "d1", im->esplit ? b0 : a0, a0, 1);
+            sb_printf(ub, "    x[%d] = (%s)sat_(x[%d] + d1, XMAX, &s->status, "
+                      "%s_ST_SAT_X);\n", i + 1, statet, i + 1, up);
+        }
+    }
+    sb_printf(ub, "    (void)d1;\n");
+}
+
 int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
             const cg_scale *s, const cg_plant *p, const cg_hw *hw,
             const cg_emit_info *info, const char *dir)
@@ -662,6 +818,17 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
         st = kv_take(c, &t, "REALIZATION", &doc);
     SET("VECSRC", "%s", p ? "a closed loop with the plant model"
                            : "open-loop inputs (no plant given)");
+    if (!st && fixed) {
+        sbuf ob, ub;
+        sb_init(&ob, c);
+        sb_init(&ub, c);
+        emit_fixed_bodies(&ob, &ub, im, up, sigt, sigt);
+        st = kv_take(c, &t, "OUTPUT_BODY", &ob);
+        if (!st)
+            st = kv_take(c, &t, "UPDATE_BODY", &ub);
+        sb_free(&ob);
+        sb_free(&ub);
+    }
     SET("VECCHECK", "%s", fixed ? "bit-exact." : isf
         ? "within 1e-5 of the RMS of u (double reference)."
         : "within 1e-9 of the RMS of u.");
@@ -760,9 +927,10 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
         for (g = 0; g < 3; g++) {
             sb_printf(&b, "    /* %s */\n    {", lab[g]);
             for (i = 0; i < nz; i++)
-                sb_printf(&b, "%sINT64_C(%lld)%s", i && i % 3 == 0 ? "\n     " : "",
+                sb_printf(&b, "%sINT64_C(%lld)%s",
+                          i == 0 ? "" : i % 3 == 0 ? ",\n     " : ", ",
                           (long long)((int64_t)1 << (im->F[i] - fx[g][i])),
-                          i + 1 < nz ? ", " : "},\n");
+                          i + 1 < nz ? "" : "},\n");
         }
         sb_printf(&b, "    /* F: row exponents */\n    {");
         for (i = 0; i < nz; i++)

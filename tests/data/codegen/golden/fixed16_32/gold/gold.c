@@ -4,7 +4,8 @@
  *
  * Q formats: y, u and every state are Q31 fractions (of the ADC full
  * scale, the DAC full scale and each state's power-of-two scale).  Each
- * coefficient row has its own exponents (see gold_internal.h).
+ * coefficient row has its own exponents (see gold_internal.h); the
+ * steps below are unrolled, with the exponents as constants.
  * Scaling and overflow: the generator chose every exponent so that for
  * |x|, |y| <= 2^31 and |du| <= 2^32 every partial sum of a row stays
  * below 2^61.74 < 2^63 (no signed overflow, whatever the inputs); one
@@ -24,7 +25,6 @@ typedef char gold_asr_check[(((int64_t)-5) >> 1) == -3 ? 1 : -1];
 #define TB (&gold_tables)
 #define XMAX ((int64_t)2147483647)          /* 2^31 - 1                     */
 #define WIDE ((int64_t)1 << 32)       /* clip of u_lin and du: 2 x FS   */
-#define ESC ((int64_t)1 << 15)    /* resonator e = e_hi ESC + e_lo  */
 
 static int64_t sat_(int64_t v, int64_t lim, uint32_t *st, uint32_t flag)
 {
@@ -37,26 +37,6 @@ static int64_t sat_(int64_t v, int64_t lim, uint32_t *st, uint32_t flag)
         return -lim;
     }
     return v;
-}
-
-/* One rounding: (tot + 2^(F-1)) >> F, F >= 1. */
-static int64_t rnd_(int64_t tot, unsigned F)
-{
-    return (tot + ((int64_t)1 << (F - 1u))) >> F;
-}
-
-/* Increment of state row i from the block's states x0, x1. */
-static int64_t row_(int i, int64_t x0, int64_t x1, const gold_sig *y,
-                    const int64_t *du)
-{
-    int64_t aa, ab = 0, ag = 0;
-    int j;
-    aa = (int64_t)TB->a[i][0] * x0 + (int64_t)TB->a[i][1] * x1;
-    for (j = 0; j < GOLD_NY; j++)
-        ab += (int64_t)TB->b[i][j] * y[j];
-    for (j = 0; j < GOLD_NU; j++)
-        ag += (int64_t)TB->g[i][j] * du[j];
-    return rnd_(aa * TB->ka[i] + ab * TB->kb[i] + ag * TB->kg[i], TB->F[i]);
 }
 
 void gold_reset(gold_state *s)
@@ -77,58 +57,110 @@ void gold_init(gold_state *s)
 void gold_output(gold_state *s, const gold_sig *y,
                      gold_sig *u)
 {
-    int m, j;
+    const int32_t *x = s->x;
+    int64_t v;
     uint32_t none = 0u;
     s->status &= ~GOLD_ST_SAT_U;
-    for (m = 0; m < GOLD_NU; m++) {
-        int64_t ac = 0, ad = 0, v;
-        for (j = 0; j < GOLD_NX; j++)
-            ac += (int64_t)TB->c[m][j] * s->x[j];
-        for (j = 0; j < GOLD_NY; j++)
-            ad += (int64_t)TB->d[m][j] * y[j];
-        v = sat_(rnd_(ac * TB->kc[m] + ad * TB->kd[m], TB->Fu[m]), WIDE,
-                 &none, 0u);
-        s->ulin[m] = v;
-        u[m] = (gold_sig)sat_(v, TB->ulim, &s->status,
-                                  GOLD_ST_SAT_U | GOLD_ST_SAT_U_ANY);
+    {   /* output 0: Fu = 20 */
+        int64_t ac =
+            (int64_t)TB->c[0][0] * x[0]
+            + (int64_t)TB->c[0][1] * x[1]
+            + (int64_t)TB->c[0][2] * x[2]
+            + (int64_t)TB->c[0][3] * x[3]
+            + (int64_t)TB->c[0][4] * x[4];
+        int64_t ad =
+            (int64_t)TB->d[0][0] * y[0];
+        v = (ac
+              + ad * INT64_C(4)
+              + INT64_C(524288)) >> 20;
+        v = sat_(v, WIDE, &none, 0u);
+        s->ulin[0] = v;
+        u[0] = (int32_t)sat_(v, TB->ulim, &s->status,
+                          GOLD_ST_SAT_U | GOLD_ST_SAT_U_ANY);
     }
 }
 
 void gold_update(gold_state *s, const gold_sig *y,
                      const gold_sig *u_applied)
 {
+    int32_t *x = s->x;
     int64_t du[GOLD_NU], d0, d1;
-    int k, m;
+    int m;
     for (m = 0; m < GOLD_NU; m++)
         du[m] = sat_((int64_t)u_applied[m] - s->ulin[m], WIDE, &s->status,
                      GOLD_ST_SAT_DU);
-    for (k = 0; k < GOLD_NBLK; k++) {
-        int i = TB->bstart[k];
-        switch (TB->bkind[k]) {
-        case 0:         /* real pole */
-            d0 = row_(i, s->x[i], 0, y, du);
-            s->x[i] = (int32_t)sat_(s->x[i] + d0, XMAX, &s->status,
-                                      GOLD_ST_SAT_X);
-            break;
-        case 1:         /* normal pair: both rows from the old states */
-            d0 = row_(i, s->x[i], s->x[i + 1], y, du);
-            d1 = row_(i + 1, s->x[i], s->x[i + 1], y, du);
-            s->x[i] = (int32_t)sat_(s->x[i] + d0, XMAX, &s->status,
-                                      GOLD_ST_SAT_X);
-            s->x[i + 1] = (int32_t)sat_(s->x[i + 1] + d1, XMAX, &s->status,
-                                          GOLD_ST_SAT_X);
-            break;
-        default:        /* magic circle: x1 += e x2, then x2 -= e x1 (the
-                           new x1); a[][0] = e_hi, a[][1] = e_lo */
-            d0 = row_(i, s->x[i + 1] * ESC, s->x[i + 1], y, du);
-            s->x[i] = (int32_t)sat_(s->x[i] + d0, XMAX, &s->status,
-                                      GOLD_ST_SAT_X);
-            d1 = row_(i + 1, s->x[i] * ESC, s->x[i], y, du);
-            s->x[i + 1] = (int32_t)sat_(s->x[i + 1] + d1, XMAX, &s->status,
-                                          GOLD_ST_SAT_X);
-            break;
-        }
+    /* block 1: real pole, state 0 */
+    {   /* row 0: F = 18 */
+        int64_t aa =
+            (int64_t)TB->a[0][0] * x[0];
+        int64_t ab =
+            (int64_t)TB->b[0][0] * y[0];
+        int64_t ag =
+            (int64_t)TB->g[0][0] * du[0];
+        d0 = (aa
+              + ab * INT64_C(16)
+              + ag * INT64_C(128)
+              + INT64_C(131072)) >> 18;
     }
+    x[0] = (int32_t)sat_(x[0] + d0, XMAX, &s->status, GOLD_ST_SAT_X);
+    /* block 2: normal pair, states 1, 2 */
+    {   /* row 1: F = 18 */
+        int64_t aa =
+            (int64_t)TB->a[1][0] * x[1]
+            + (int64_t)TB->a[1][1] * x[2];
+        int64_t ab =
+            (int64_t)TB->b[1][0] * y[0];
+        int64_t ag =
+            (int64_t)TB->g[1][0] * du[0];
+        d0 = (aa
+              + ab * INT64_C(16)
+              + ag * INT64_C(128)
+              + INT64_C(131072)) >> 18;
+    }
+    {   /* row 2: F = 18 */
+        int64_t aa =
+            (int64_t)TB->a[2][0] * x[1]
+            + (int64_t)TB->a[2][1] * x[2];
+        int64_t ab =
+            (int64_t)TB->b[2][0] * y[0];
+        int64_t ag =
+            (int64_t)TB->g[2][0] * du[0];
+        d1 = (aa
+              + ab * INT64_C(16)
+              + ag * INT64_C(256)
+              + INT64_C(131072)) >> 18;
+    }
+    x[1] = (int32_t)sat_(x[1] + d0, XMAX, &s->status, GOLD_ST_SAT_X);
+    x[2] = (int32_t)sat_(x[2] + d1, XMAX, &s->status, GOLD_ST_SAT_X);
+    /* block 3: resonator (magic circle), states 3, 4;
+       row 2 uses the new x1 */
+    {   /* row 3: F = 30 */
+        int64_t aa =
+            (int64_t)TB->a[3][0] * ((int64_t)x[4] * INT64_C(32768))
+            + (int64_t)TB->a[3][1] * x[4];
+        int64_t ab =
+            (int64_t)TB->b[3][0] * y[0];
+        int64_t ag = 0;
+        d0 = (aa
+              + ab * INT64_C(65536)
+              + ag
+              + INT64_C(536870912)) >> 30;
+    }
+    x[3] = (int32_t)sat_(x[3] + d0, XMAX, &s->status, GOLD_ST_SAT_X);
+    {   /* row 4: F = 30 */
+        int64_t aa =
+            (int64_t)TB->a[4][0] * ((int64_t)x[3] * INT64_C(32768))
+            + (int64_t)TB->a[4][1] * x[3];
+        int64_t ab =
+            (int64_t)TB->b[4][0] * y[0];
+        int64_t ag = 0;
+        d1 = (aa
+              + ab * INT64_C(65536)
+              + ag
+              + INT64_C(536870912)) >> 30;
+    }
+    x[4] = (int32_t)sat_(x[4] + d1, XMAX, &s->status, GOLD_ST_SAT_X);
+    (void)d1;
 }
 
 uint32_t gold_status(const gold_state *s)

@@ -36,7 +36,7 @@ const struct gold_tables gold_tables = {
     },
     /* c: output coefficients */
     {
-     {13107, 15729, 5243, -10486, 
+     {13107, 15729, 5243, -10486,
         -31457}
         /* x 2^-20: 0.0124998 0.0150003 0.00500011 -0.0100002 ... */
     },
@@ -45,13 +45,13 @@ const struct gold_tables gold_tables = {
      {-16384} /* x 2^-18: -0.0625 */
     },
     /* ka: 2^(F - fa) */
-    {INT64_C(1), INT64_C(1), INT64_C(1), 
+    {INT64_C(1), INT64_C(1), INT64_C(1),
      INT64_C(1), INT64_C(1)},
     /* kb: 2^(F - fb) */
-    {INT64_C(16), INT64_C(16), INT64_C(16), 
+    {INT64_C(16), INT64_C(16), INT64_C(16),
      INT64_C(65536), INT64_C(65536)},
     /* kg: 2^(F - fg) */
-    {INT64_C(128), INT64_C(128), INT64_C(256), 
+    {INT64_C(128), INT64_C(128), INT64_C(256),
      INT64_C(1073741824), INT64_C(1073741824)},
     /* F: row exponents */
     {18, 18, 18, 30, 30},

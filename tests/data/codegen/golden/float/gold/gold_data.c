@@ -36,8 +36,8 @@ const struct gold_tables gold_tables = {
     },
     /* c: output coefficients */
     {
-     {0.0125000002f, 0.0149999997f, 
-        0.00499999989f, -0.00999999978f, 
+     {0.0125000002f, 0.0149999997f,
+        0.00499999989f, -0.00999999978f,
         -0.0299999993f}
     },
     /* d: direct feedthrough */
