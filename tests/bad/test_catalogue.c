@@ -24,6 +24,8 @@
  *     edit PATH LINE TEXT  replace line LINE (1-based) by TEXT
  *     delete PATH LINE     remove line LINE
  *     write PATH TEXT      create PATH holding TEXT and a newline
+ *     run ARGS...          run "piezoshell ARGS" (an earlier stage); it
+ *                          must succeed
  *     rehash DIR           make DIR/manifest.yaml's 'files' hashes and
  *                          sizes match the files again (a consistent but
  *                          bad folder: the reader behind the check must
@@ -352,6 +354,12 @@ static void setup_step(const entry *e, const char *work, const char *step)
         if (f == NULL) fail_msg("%s: cannot create %s", e->name, pa);
         fprintf(f, "%s\n", step + off);
         fclose(f);
+    } else if (strcmp(verb, "run") == 0) {
+        char out[8192];
+        fmt(cmd, sizeof(cmd), "cd '%s' && '%s/bin/piezoshell' %s 2>&1 "
+            "</dev/null", work, bin_dir, step + strlen("run "));
+        if (run_sh(cmd, out, sizeof(out)) != 0)
+            fail_msg("%s: setup '%s' failed:\n%s", e->name, step, out);
     } else if (strcmp(verb, "rehash") == 0) {
         rehash(pa);
     } else {
@@ -362,6 +370,7 @@ static void setup_step(const entry *e, const char *work, const char *step)
 static void test_entry(void **state)
 {
     const entry *e = (const entry *)*state;
+    static char outbuf[OUT_LEN];
     char work[4400], cmd[16384], miss[256], *out, *errline = NULL, *p;
     char words[LINE_LEN], *w, *save = NULL, reason[LINE_LEN + 64];
     int k, rc, nerr = 0;
@@ -388,8 +397,7 @@ static void test_entry(void **state)
              work, work);
     sh_or_fail(cmd);
     for (k = 0; k < e->nsetup; k++) setup_step(e, work, e->setup[k]);
-    out = (char *)malloc(OUT_LEN);
-    assert_non_null(out);
+    out = outbuf;
     fmt(cmd, sizeof(cmd), "cd '%s' && '%s/bin/piezoshell' %s 2>&1 "
              "</dev/null", work, bin_dir, e->run);
     rc = run_sh(cmd, out, OUT_LEN);
@@ -430,7 +438,6 @@ static void test_entry(void **state)
     } else if (reason[0] != '\0') {
         fail_msg("%s (%s): %s; output:\n%s", e->name, e->what, reason, out);
     }
-    free(out);
 }
 
 int main(int argc, char **argv)

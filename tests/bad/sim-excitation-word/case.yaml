@@ -1,5 +1,10 @@
 name: tiny
+design:
+  T: 1.0e-3
+  actuators: [A2R]
+  sensors: [S2L]
+  frequencies: [9.573]
 sim:
-  duration: 20
-  control_on: 5
+  duration: 8
+  control_on: 3
   excitation: [{sine: fast, amplitude: 1.0}]

@@ -1,0 +1,7 @@
+name: tiny
+design:
+  T: 1.0e-3
+  actuators: [A2R]
+  sensors: [S2L]
+  frequencies: [9.573]
+codegen: {numeric: fixed, coef_bits: 32, state_bits: 16}

@@ -1,0 +1,9 @@
+name: tiny
+design:
+  T: 1.0e-3
+  actuators: [A2R]
+  sensors: [S2L]
+  frequencies: [9.573]
+sim:
+  duration: 8
+  control_on: 3
