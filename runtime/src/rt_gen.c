@@ -46,6 +46,7 @@ static const char rt_shim_src[] =
     "double rt_shim_y_fs(void) { return U(_Y_FULLSCALE_MV) / 1000.0; }\n"
     "double rt_shim_u_fs(void) { return U(_U_FULLSCALE_MV) / 1000.0; }\n"
     "long rt_shim_nvec(void) { return U(_NVEC); }\n"
+    "uint32_t rt_shim_st_sat_x(void) { return U(_ST_SAT_X); }\n"
     "void rt_shim_init(void *s) { P(_init)((rt_st *)s); }\n"
     "void rt_shim_reset(void *s) { P(_reset)((rt_st *)s); }\n"
     "uint32_t rt_shim_status(const void *s)\n"
@@ -75,6 +76,7 @@ struct rt_gen {
     size_t state_size;
     double y_fs, u_fs, amp_gain;
     long nvec;
+    uint32_t sat_x;            /* <PREFIX>_ST_SAT_X                         */
     double yf[RT_MAX_NY], uf[RT_MAX_NU];
     void (*init)(void *);
     void (*reset)(void *);
@@ -294,6 +296,11 @@ int rt_gen_load(pz_ctx *c, const char *srcdir, const char *prefix,
         g->u_fs = fdbl();
         *(void **)(&flong) = dlsym(g->dl, "rt_shim_nvec");
         g->nvec = flong();
+        {
+            uint32_t (*fu)(void);
+            *(void **)(&fu) = dlsym(g->dl, "rt_shim_st_sat_x");
+            g->sat_x = fu();
+        }
     }
     RT_SYM(init, "rt_shim_init");
     RT_SYM(reset, "rt_shim_reset");
@@ -387,4 +394,6 @@ void rt_gen_ops(rt_gen *g, rt_ctrl *ops)
     ops->output = rt_gen_ops_output;
     ops->update = rt_gen_ops_update;
     ops->status = rt_gen_ops_status;
+    /* a saturated state store: the state is invalid, the loop resets it */
+    ops->reset_mask = g->sat_x;
 }

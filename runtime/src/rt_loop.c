@@ -196,8 +196,15 @@ uint32_t rt_loop_tick(rt_loop *L)
             for (i = 0; i < nu; i++) L->u_applied[i] = L->u[i];
         }
         L->ctrl.update(L->ctrl.s, L->y, L->u_applied);
-        if (L->ctrl.status != NULL && L->ctrl.status(L->ctrl.s) != 0)
-            act |= RT_F_CTRL;
+        if (L->ctrl.status != NULL) {
+            uint32_t cs = L->ctrl.status(L->ctrl.s);
+            if (cs != 0) act |= RT_F_CTRL;
+            if (cs & L->ctrl.reset_mask) {
+                L->ctrl.reset(L->ctrl.s);     /* an invalid state: restart */
+                L->ctrl_resets++;
+                act |= RT_F_CRESET;
+            }
+        }
     }
     L->active = act;
     L->flags |= act;

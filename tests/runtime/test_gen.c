@@ -43,7 +43,7 @@ static const variant VARIANTS[] = {
 };
 #define NVAR ((int)(sizeof VARIANTS / sizeof VARIANTS[0]))
 
-static cg_hw test_hw(void)
+static cg_hw test_hw(double w_max)
 {
     cg_hw hw;
     rt_chain ch;
@@ -53,20 +53,20 @@ static cg_hw test_hw(void)
     hw.amp_gain = ch.amp_gain;
     hw.amp_limit = ch.amp_limit;
     hw.noise_rms = ch.noise_rms;
-    hw.w_max = 1.0;
+    hw.w_max = w_max;
     hw.adc_bits = ch.adc_bits;
     hw.dac_bits = ch.dac_bits;
     return hw;
 }
 
 /* Emit variant v of the synthetic design into dir/ctrl/. */
-static void emit(pz_ctx *c, const variant *v, const char *dir)
+static void emit(pz_ctx *c, const variant *v, const char *dir, double w_max)
 {
     cg_inputs *in = NULL;
     cg_real *r = NULL;
     cg_scale *s = NULL;
     cg_impl *im = NULL;
-    cg_hw hw = test_hw();
+    cg_hw hw = test_hw(w_max);
     cg_emit_info info;
     char dd[2048], rd[2048];
     int st;
@@ -93,19 +93,26 @@ static void emit(pz_ctx *c, const variant *v, const char *dir)
     cg_inputs_free(c, &in);
 }
 
-static rt_gen *emit_and_load(pz_ctx *c, int k)
+/* Emit build k scaled for shaker forces up to w_max N
+ * (hardware.disturbance.amplitude_max), compile and load it. */
+static rt_gen *emit_and_load_w(pz_ctx *c, int k, double w_max)
 {
     char name[64], dir[4096];
     rt_gen *g = NULL;
     int st;
-    snprintf(name, sizeof name, "gen_%d", k);
+    snprintf(name, sizeof name, "gen_%d_%g", k, w_max);
     snprintf(dir, sizeof dir, "%s", pz_test_tmpdir(name));
-    emit(c, &VARIANTS[k], dir);
+    emit(c, &VARIANTS[k], dir, w_max);
     strncat(dir, "/ctrl", sizeof dir - strlen(dir) - 1);
     st = rt_gen_load(c, dir, "ctrl", 20.0, &g);
     if (st != PZ_OK) print_error("%s\n", c->msg);
     assert_int_equal(st, PZ_OK);
     return g;
+}
+
+static rt_gen *emit_and_load(pz_ctx *c, int k)
+{
+    return emit_and_load_w(c, k, 1.0);
 }
 
 static void test_vectors(void **state)
@@ -390,6 +397,104 @@ static void test_nan_float_build(void **state)
     rt_model_free(c, &m);
 }
 
+/* Every injected fault with the generated fixed 32/32 build (the same
+ * faults as test_sim.c with the reference controller): the applied u stays
+ * within the actuator limits, the flags are set, and the loop recovers
+ * (feedback RMS over the last 2 s below 10 % of the uncontrolled RMS).
+ * The saturation case is a 30 N burst at f1 for 3 s, more than A2R can
+ * cancel at 200 V, with a build scaled for it (amplitude_max 40 N): the
+ * generated code's anti-windup (through Bcu) has to bring the loop back.
+ * The last case is the same burst with the build scaled for 1 N: beyond
+ * its bound a state store saturates (status SAT_X), the loop resets the
+ * controller (RT_F_CRESET), the ADC clips (safe state), and once the
+ * burst is over the loop recovers (a 20 s run: the restart converges in
+ * about 5 s after the burst). */
+static void test_faults_generated(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    static const struct { rt_inject inj[2]; int n; uint32_t want; const char *name; } F[] = {
+        {{{RT_INJ_NAN, 0, 4.0, 4.5, 0.0}}, 1, RT_F_NAN | RT_F_SAFE, "nan"},
+        {{{RT_INJ_STUCK, 0, 4.0, 5.0, 0.0}}, 1, RT_F_STUCK | RT_F_SAFE, "stuck"},
+        {{{RT_INJ_VALUE, 0, 4.0, 4.2, 12.0}}, 1, RT_F_RANGE | RT_F_SAFE, "range"},
+        {{{RT_INJ_DROP, -1, 3.0, 3.002, 0.0}, {RT_INJ_DROP, -1, 4.0, 4.1, 0.0}}, 2,
+         RT_F_DROPPED | RT_F_DROPOUT | RT_F_SAFE, "dropped"},
+        {{{RT_INJ_OVERRUN, -1, 4.0, 4.003, 0.0}}, 1, RT_F_OVERRUN, "overrun"},
+        {{{RT_INJ_SHAKE, 0, 4.0, 7.0, 30.0}}, 1, RT_F_SAT, "saturation"},
+        {{{RT_INJ_SHAKE, 0, 4.0, 7.0, 30.0}}, 1, RT_F_SAT | RT_F_CRESET,
+         "beyond"},
+    };
+    rt_model *m = NULL;
+    rt_plant *p = NULL;
+    rt_gen *g = emit_and_load(c, 2), *g40 = emit_and_load_w(c, 2, 40.0);
+    rt_excitation exc[2];
+    rt_sim_cfg cfg;
+    rt_ctrl ops;
+    rt_sim_log *log = NULL;
+    rt_loop L;
+    double ref = 0.0, lo, hi;
+    size_t f;
+    long k;
+    assert_int_equal(rt_model_load(c, pz_test_src("tests/data/synthetic/reduce/truth"),
+                                   &m), PZ_OK);
+    assert_int_equal(rt_plant_new(c, m, 1e-3, 1, &p), PZ_OK);
+    for (f = 0; f <= sizeof F / sizeof F[0]; f++) {
+        const char *name = f > 0 ? F[f - 1].name : "";
+        int beyond = strcmp(name, "beyond") == 0;
+        rt_gen *gg = strcmp(name, "saturation") == 0 ? g40 : g;
+        rt_gen_ops(gg, &ops);
+        rt_sim_cfg_default(&cfg);
+        memset(exc, 0, sizeof exc);
+        exc[0].kind = RT_EX_SINE;
+        exc[0].f = 9.573;
+        exc[0].amplitude = 1.0;
+        cfg.exc = exc;
+        cfg.nexc = 1;
+        cfg.sensor[0] = FB;
+        cfg.actuator[0] = ACT;
+        cfg.duration = beyond ? 20.0 : 14.0;
+        cfg.control_on = 2.0;
+        cfg.stuck_samples = 50;
+        if (f == 0) {                           /* the uncontrolled reference */
+            cfg.control_on = 1e9;
+            assert_int_equal(rt_sim_run(c, &cfg, p, &ops, &log, NULL), PZ_OK);
+            ref = rt_log_rms(log->y, log->ny, FB, 12000, 14000);
+            rt_sim_log_free(c, &log);
+            continue;
+        }
+        if (F[f - 1].inj[0].kind == RT_INJ_SHAKE) {
+            exc[1] = exc[0];
+            exc[1].amplitude = F[f - 1].inj[0].value;
+            exc[1].t0 = F[f - 1].inj[0].t0;
+            exc[1].t1 = F[f - 1].inj[0].t1;
+            cfg.nexc = 2;
+        } else {
+            cfg.inj = F[f - 1].inj;
+            cfg.ninj = F[f - 1].n;
+        }
+        assert_int_equal(rt_sim_run(c, &cfg, p, &ops, &log, &L), PZ_OK);
+        rt_chain_u_limits(&cfg.chain, &lo, &hi);
+        for (k = 0; k < log->n; k++) {
+            double u = log->u[(size_t)k * 6 + ACT];
+            assert_true(u >= lo && u <= hi);
+        }
+        {
+            double rec = rt_log_rms(log->y, log->ny, FB, log->n - 2000, log->n);
+            print_message("fixed 32/32, %-10s flags %#x, safe entries %ld, sat "
+                          "%ld, controller resets %ld; RMS over the last 2 s "
+                          "%.3g V vs uncontrolled %.3g V\n", name, L.flags,
+                          L.safe_entries, L.sat_count, L.ctrl_resets, rec, ref);
+            assert_true((L.flags & F[f - 1].want) == F[f - 1].want);
+            assert_false(L.safe);
+            assert_true(rec < 0.1 * ref);
+        }
+        rt_sim_log_free(c, &log);
+    }
+    rt_gen_free(c, &g);
+    rt_gen_free(c, &g40);
+    rt_plant_free(c, &p);
+    rt_model_free(c, &m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -400,6 +505,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_nominal_generated,
                                         pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_nan_float_build,
+                                        pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_faults_generated,
                                         pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_load_errors, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),

@@ -103,6 +103,7 @@ static void fx_init(fixture *f, double K)
     ctrl.output = probe_output;
     ctrl.update = probe_update;
     ctrl.status = NULL;
+    ctrl.reset_mask = 0;
     assert_int_equal(rt_loop_init(&f->L, &cfg, &hal, &ctrl), 0);
 }
 

@@ -114,4 +114,5 @@ void rt_refctrl_ops(rt_refctrl *r, rt_ctrl *ops)
     ops->output = ops_output;
     ops->update = ops_update;
     ops->status = NULL;
+    ops->reset_mask = 0;
 }

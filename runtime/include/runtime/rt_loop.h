@@ -19,6 +19,12 @@
  *      leaves the safe state and, with RT_SAFE_RESET, resets the controller
  *      (ctrl.reset) so that it starts from zero as at switch-on, rather
  *      than from an estimate that is stale by the length of the fault.
+ * When the controller's status word shows a bit of ctrl.reset_mask after
+ * an update (the generated fixed-point code saturated a state store: the
+ * disturbance exceeded the bound its scaling was made for, and the state
+ * no longer means anything), the loop resets the controller at once
+ * (RT_F_CTRL | RT_F_CRESET, counted in ctrl_resets) and control goes on
+ * from a zero state.
  * Then the caller waits for the next tick (hal.wait, in rt_loop_run); a
  * wait that reports missed ticks is an overrun: counted and flagged, the
  * loop continues at the next tick (no catch-up burst).
@@ -62,7 +68,8 @@ enum {
     RT_F_OVERRUN = 1u << 6,    /* a tick was missed                         */
     RT_F_SAFE = 1u << 7,       /* the loop is (was) in the safe state       */
     RT_F_CTRL = 1u << 8,       /* the controller's status word was nonzero  */
-    RT_F_WRITE = 1u << 9       /* an actuator write failed                  */
+    RT_F_WRITE = 1u << 9,      /* an actuator write failed                  */
+    RT_F_CRESET = 1u << 10     /* the controller was reset (reset_mask)     */
 };
 
 /* What happens to the controller state when the loop leaves the safe
@@ -93,6 +100,9 @@ typedef struct rt_ctrl {
     void (*output)(void *s, const rt_real *y, rt_real *u);
     void (*update)(void *s, const rt_real *y, const rt_real *u_applied);
     uint32_t (*status)(const void *s);        /* may be NULL               */
+    uint32_t reset_mask;    /* status bits that mean the controller state is
+                               no longer valid (a fixed-point state store
+                               saturated): the loop then resets it         */
 } rt_ctrl;
 
 typedef struct rt_loop_cfg {
@@ -127,7 +137,7 @@ typedef struct rt_loop {
     /* counters since rt_loop_init */
     long ticks, nan_count, range_count, stuck_count, dropped_count;
     long dropout_count, sat_count, overrun_count, safe_entries, safe_ticks;
-    long write_failures;
+    long write_failures, ctrl_resets;
 } rt_loop;
 
 /* Initialize L with cfg, hal and ctrl (copied).  The loop starts disabled.
