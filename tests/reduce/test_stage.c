@@ -59,8 +59,8 @@ static void write_sparse(pz_ctx *c, pz_stage_writer *w, const char *name,
 }
 
 /* fe/ under outdir; nnames: how many output names to declare (2 is right) */
-static void make_fe(pz_ctx *c, const char *outdir, int nnames,
-                    const pz_case *cs)
+static void make_fe_x(pz_ctx *c, const char *outdir, int nnames,
+                      const pz_case *cs, int free_chain, int declare_free)
 {
     double *K, *M, *Dd = malloc(sizeof(double) * N * N);
     pz_stage_writer *w = NULL;
@@ -73,7 +73,7 @@ static void make_fe(pz_ctx *c, const char *outdir, int nnames,
     const int bp_r[] = {4, 20, 12, -1}, bp_c[] = {0, 1, 2, -1};
     const int cp_r[] = {0, 1, 2, -1}, cp_c[] = {4, 20, 12, -1};
 
-    rdt_chain(N, 1, &K, &M);
+    rdt_chain(N, !free_chain, &K, &M);
     for (int k = 0; k < N * N; k++) Dd[k] = 0.1 * M[k] + 1e-4 * K[k];
     rdt_dense_eig(N, K, M, w_ref, NULL);
     assert_int_equal(pz_stage_begin(c, outdir, "fe", &w), PZ_OK);
@@ -97,6 +97,9 @@ static void make_fe(pz_ctx *c, const char *outdir, int nnames,
         assert_int_equal(pz_ymap_set_str(c, man, key, val), PZ_OK);
     }
     assert_int_equal(pz_ymap_set_str(c, man, "data.measurements.m1", "P1 [m]"), PZ_OK);
+    if (declare_free)
+        assert_int_equal(pz_ymap_set_at(c, man, "data.free",
+                                        pz_ynode_new_plain(c, "true")), PZ_OK);
     {                                     /* patch names as a list */
         pz_ynode *seq = pz_ynode_new_seq(c);
         assert_non_null(seq);
@@ -111,6 +114,12 @@ static void make_fe(pz_ctx *c, const char *outdir, int nnames,
     free(K);
     free(M);
     free(Dd);
+}
+
+static void make_fe(pz_ctx *c, const char *outdir, int nnames,
+                    const pz_case *cs)
+{
+    make_fe_x(c, outdir, nnames, cs, 0, 0);
 }
 
 static pz_case *load_case(pz_ctx *c, const char *dir, const char *text,
@@ -294,6 +303,43 @@ static void test_stage_refusals(void **state)
     pz_case_free(c, &cs);
 }
 
+/* a free chain (rigid translation): fe declares it free; the static
+ * correction then comes from K - sigma M */
+static void test_stage_free(void **state)
+{
+    pz_ctx *c = *state;
+    const char *dir = pz_test_tmpdir("stage_free");
+    pz_case *cs;
+    pz_stage_in *in = NULL;
+    pz_mat *D = NULL;
+    char *p = NULL;
+
+    cs = load_case(c, dir, "reduce: {modes: 3, static_correction: true,"
+                   " sigma: -0.01}\n", NULL);
+    make_fe_x(c, dir, 2, cs, 1, 1);
+    assert_int_equal(pz_stage_execute(c, &rd_stage, cs, dir, 1, NULL), PZ_OK);
+    assert_int_equal(pz_stage_open(c, dir, "reduce", &in), PZ_OK);
+    assert_string_equal(pz_stage_in_data(in, "checks.rigid_body_modes")->str, "1");
+    assert_string_equal(pz_stage_in_data(in, "static_correction.from")->str,
+                        "K - sigma M");
+    assert_string_equal(pz_stage_in_data(in, "zeta.0")->str, "0");
+    assert_int_equal(pz_stage_in_path(c, in, "D.mtx", &p), PZ_OK);
+    assert_int_equal(pz_mm_read_dense(c, p, &D), PZ_OK);
+    assert_true(fabs(PZ_AT(D, 0, 0)) > 0.0);      /* residual flexibility */
+    pz_mat_free(c, &D);
+    PZ_FREE(c, &p);
+    pz_stage_in_free(c, &in);
+    pz_case_free(c, &cs);
+
+    /* the same chain, fe not saying free: refused */
+    cs = load_case(c, dir, "reduce: {modes: 3, sigma: -0.01}\n", NULL);
+    make_fe_x(c, dir, 2, cs, 1, 0);
+    assert_status_msg(c, pz_stage_execute(c, &rd_stage, cs, dir, 1, NULL),
+                      PZ_ERR_INPUT, "rigid-body|not declared free");
+    pz_ctx_clear(c);
+    pz_case_free(c, &cs);
+}
+
 static int teardown_all(void **state)
 {
     (void)state;
@@ -307,6 +353,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_stage_writes_artifacts,
                                         pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_stage_refusals,
+                                        pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_stage_free,
                                         pz_test_ctx_setup, pz_test_ctx_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, teardown_all);
