@@ -441,10 +441,6 @@ static int rt_find_prefix(pz_ctx *c, const pz_stage_in *cg, const char *want,
 
 /* ---- outputs ------------------------------------------------------------- */
 
-typedef struct rt_names {
-    char w[8][64], y[RT_MAX_NY * 4][64], u[RT_MAX_NU][64], m[64][64];
-} rt_names;
-
 static int rt_write_log(pz_ctx *c, pz_stage_writer *w, const rt_sim_log *log,
                         const rt_sim_cfg *cfg, const pz_ynode *dist,
                         const pz_ynode *outs, const pz_ynode *ins,
