@@ -4,6 +4,7 @@ add_library(pz_fe
   src/mesh.c
   src/shell.c
   src/assembly.c
+  src/stage.c
   )
 add_library(piezoshell::fe ALIAS pz_fe)
 target_include_directories(pz_fe PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
@@ -12,3 +13,6 @@ target_compile_definitions(pz_fe PRIVATE _GNU_SOURCE)
 target_link_libraries(pz_fe
   PUBLIC pz_core
   PRIVATE SuiteSparse::CHOLMOD LAPACKE::LAPACKE pz_warnings m)
+# the command links fe_stage and the static command (cli/stages.c)
+set_target_properties(pz_fe PROPERTIES PZ_PROVIDES_STAGE TRUE
+                      PZ_PROVIDES_COMMANDS FE_STATIC)
