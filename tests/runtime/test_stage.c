@@ -174,6 +174,22 @@ static void test_stage_run(void **state)
     assert_int_equal(ran, 0);
     pz_case_free(c, &cs);
 
+    /* the nominal plant through the stage: the design model with the
+     * design's controller has analysis.yaml's closed-loop radius
+     * 0.998655787022596 (scipy) */
+    cs = load_case(c, casep, "sim.model=design");
+    st = pz_stage_execute(c, &rt_sim_stage, cs, out, 0, &ran);
+    assert_true(st >= 0);
+    assert_int_equal(ran, 1);
+    assert_int_equal(pz_stage_open(c, out, "sim", &in), PZ_OK);
+    assert_int_equal(pz_ynode_real(c, in->manifest,
+                                   pz_stage_in_data(in, "metrics.spectral_radius"),
+                                   "rho", &rho), PZ_OK);
+    assert_close(rho, 0.998655787022596, 1e-9, 0);
+    pz_stage_in_free(c, &in);
+    pz_case_free(c, &cs);
+    pz_ctx_clear(c);
+
     /* bad keys, each named */
     cs = load_case(c, casep, "sim.control_on=1");
     st = pz_stage_execute(c, &rt_sim_stage, cs, out, 0, &ran);
