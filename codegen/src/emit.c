@@ -918,36 +918,6 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
 #undef QROW
     sb_printf(&b, "    },\n");
     if (fixed) {
-        const char *lab[3] = {"ka: 2^(F - fa)", "kb: 2^(F - fb)", "kg: 2^(F - fg)"};
-        const int *fx[3];
-        int g;
-        fx[0] = im->fa;
-        fx[1] = im->fb;
-        fx[2] = im->fg;
-        for (g = 0; g < 3; g++) {
-            sb_printf(&b, "    /* %s */\n    {", lab[g]);
-            for (i = 0; i < nz; i++)
-                sb_printf(&b, "%sINT64_C(%lld)%s",
-                          i == 0 ? "" : i % 3 == 0 ? ",\n     " : ", ",
-                          (long long)((int64_t)1 << (im->F[i] - fx[g][i])),
-                          i + 1 < nz ? "" : "},\n");
-        }
-        sb_printf(&b, "    /* F: row exponents */\n    {");
-        for (i = 0; i < nz; i++)
-            sb_printf(&b, "%d%s", im->F[i], i + 1 < nz ? ", " : "},\n");
-        sb_printf(&b, "    /* kc, kd, Fu */\n    {");
-        for (m = 0; m < nu; m++)
-            sb_printf(&b, "INT64_C(%lld)%s",
-                      (long long)((int64_t)1 << (im->Fu[m] - im->fc[m])),
-                      m + 1 < nu ? ", " : "},\n");
-        sb_printf(&b, "    {");
-        for (m = 0; m < nu; m++)
-            sb_printf(&b, "INT64_C(%lld)%s",
-                      (long long)((int64_t)1 << (im->Fu[m] - im->fd[m])),
-                      m + 1 < nu ? ", " : "},\n");
-        sb_printf(&b, "    {");
-        for (m = 0; m < nu; m++)
-            sb_printf(&b, "%d%s", im->Fu[m], m + 1 < nu ? ", " : "},\n");
         sb_printf(&b, "    /* ulim: %.9g of full scale */\n    INT64_C(%lld)\n",
                   im->ulim, (long long)im->ulimq);
     } else {

@@ -44,21 +44,6 @@ const struct gold_tables gold_tables = {
     {
      {-16384} /* x 2^-18: -0.0625 */
     },
-    /* ka: 2^(F - fa) */
-    {INT64_C(1), INT64_C(1), INT64_C(1),
-     INT64_C(1), INT64_C(1)},
-    /* kb: 2^(F - fb) */
-    {INT64_C(16), INT64_C(16), INT64_C(16),
-     INT64_C(65536), INT64_C(65536)},
-    /* kg: 2^(F - fg) */
-    {INT64_C(128), INT64_C(128), INT64_C(256),
-     INT64_C(1073741824), INT64_C(1073741824)},
-    /* F: row exponents */
-    {18, 18, 18, 30, 30},
-    /* kc, kd, Fu */
-    {INT64_C(1)},
-    {INT64_C(4)},
-    {20},
     /* ulim: 1 of full scale */
     INT64_C(2147483647)
 };
