@@ -32,6 +32,9 @@
 # Needs clang with libFuzzer (Debian: clang, libclang-rt-14-dev).  A
 # missing clang is an error (exit 1), never a silent pass.
 set -euo pipefail
+# The whole script is one function, read before it runs: editing this file
+# while a run is going cannot change what that run does.
+main() {
 cd "$(dirname "$0")/.."
 root=$(pwd)
 secs=${FUZZ_SECONDS:-60}
@@ -67,7 +70,13 @@ fi
 
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:symbolize=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
-export TMPDIR=$root/$bdir/tmp           # the harnesses' scratch files
+# the harnesses' scratch files (case, manifest: a few files per input) on
+# a RAM disk when there is one, else in the build folder
+if [ -z "${FUZZ_TMP:-}" ]; then
+    FUZZ_TMP=$root/$bdir/tmp
+    if [ -d /dev/shm ] && [ -w /dev/shm ]; then FUZZ_TMP=/dev/shm/piezoshell-fuzz-$(id -u); fi
+fi
+export TMPDIR=$FUZZ_TMP
 mkdir -p "$TMPDIR"
 ledger=fuzz/ledger.tsv
 [ -f "$ledger" ] || printf 'date\ttarget\tseconds\texecutions\tresult\tcommit\n' > "$ledger"
@@ -143,7 +152,11 @@ echo "totals over every run in $ledger:"
 awk -F'\t' 'NR > 1 { s[$2] += $3; e[$2] += $4; n[$2]++; if ($5 != "ok") c[$2]++ }
     END { for (t in s) printf "  %-10s %6d runs %8d s %12d executions %3d failed\n", t, n[t], s[t], e[t], c[t] }' "$ledger" | sort
 echo "corpus: $(du -sb fuzz/corpus | cut -f1) bytes"
+rm -rf "$TMPDIR"/pzfuzz.* 2>/dev/null || true    # scratch of killed runs
 if [ -n "$failed" ]; then
     echo "fuzz.sh: FAILED:$failed (inputs in $bdir/artifacts/)" >&2
     exit 1
 fi
+}
+main "$@"
+exit
