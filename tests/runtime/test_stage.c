@@ -7,8 +7,8 @@
  * Oracles: the stage's amplitude_ratio equals that of the same run made
  * directly (rt_sim_run with the same emitted code) -- the stage adds no
  * arithmetic; the closed-loop spectral radius is < 1; the log has one row
- * per period; a second run is skipped (fresh); bad keys are refused with
- * their names.
+ * per period; a second run is skipped (fresh), a forced one gives the
+ * same bytes; bad keys are refused with their names.
  */
 #include "pz_test.h"
 
@@ -172,6 +172,20 @@ static void test_stage_run(void **state)
     /* fresh: skipped */
     assert_true(pz_stage_execute(c, &rt_sim_stage, cs, out, 0, &ran) >= 0);
     assert_int_equal(ran, 0);
+    {   /* same inputs, same bytes: a forced re-run gives the same manifest
+         * (every artifact's hash, the PNGs included) */
+        char mpath[8400], *m1 = NULL, *m2 = NULL;
+        size_t l1 = 0, l2 = 0;
+        snprintf(mpath, sizeof mpath, "%s/manifest.yaml", simdir);
+        assert_int_equal(pz_read_file(c, mpath, &m1, &l1), PZ_OK);
+        assert_true(pz_stage_execute(c, &rt_sim_stage, cs, out, 1, &ran) >= 0);
+        assert_int_equal(ran, 1);
+        assert_int_equal(pz_read_file(c, mpath, &m2, &l2), PZ_OK);
+        assert_true(l1 == l2 && memcmp(m1, m2, l1) == 0);
+        pz_free(c, m1);
+        pz_free(c, m2);
+        pz_ctx_clear(c);
+    }
     pz_case_free(c, &cs);
 
     /* the nominal plant through the stage: the design model with the
