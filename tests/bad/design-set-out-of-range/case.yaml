@@ -1,4 +1,5 @@
 name: tiny
+mesh: plate.msh
 design:
   T: 1.0e-3
   actuators: [A2R]

@@ -1,4 +1,5 @@
 name: tiny
+mesh: plate.msh
 design:
   T: fast
   actuators: [A2R]

@@ -1,6 +1,36 @@
+# plate.yaml: a small cantilever plate (300 x 200 x 2 mm aluminium, clamped
+# along x = 0) with one actuator patch and one sensor patch (50 x 25 x
+# 0.2 mm, PZT-5A class data of VALIDATION.md), a shaker near the free
+# corner and one measurement point at the tip.  The fast case for the tests
+# of every stage (docs/fe.md).
 name: plate
 mesh: plate.msh
+geometry: {Lx: 0.30, Ly: 0.20, lc: 0.02}
 materials:
-  alu: {type: isotropic, E: 70.0e9, nu: 0.33, rho: 2700}
+  aluminium: {type: isotropic, E: 70.0e9, nu: 0.33, rho: 2700,
+              source: "handbook values for 6061-T6"}
+  pzt5a:
+    type: piezo
+    s11E: 16.4e-12
+    s12E: -5.74e-12
+    d31: -171.0e-12
+    eps33T: 1.5052e-8          # 1700 eps0
+    rho: 7750
+    source: "PZT-5A class data, VALIDATION.md"
 sections:
-  wall: {group: shell, layers: [{material: alu, thickness: 2.0e-3}]}
+  plate:
+    group: shell
+    layers: [{material: aluminium, thickness: 2.0e-3}]
+    top: {direction: [0, 0, 1]}
+patches:
+  A1_1: {material: pzt5a, thickness: 0.2e-3, side: top, poling: outward}
+  S1_1: {material: pzt5a, thickness: 0.2e-3, side: top, poling: outward}
+channels:
+  A1: {role: actuator, patches: [A1_1]}
+  S1: {role: sensor, patches: [S1_1], output: voltage}
+supports:
+  root: {group: clamp, fix: [all]}
+shaker: {point: shaker, direction: [0, 0, 1]}
+measurements:
+  P1: {direction: [0, 0, 1]}
+reduce: {modes: 3, damping: 0.01}

@@ -1,3 +1,4 @@
 name: plate
+mesh: plate.msh
 reduce:
   fmax: -200

@@ -1,3 +1,4 @@
 name: plate
+mesh: plate.msh
 reduce:
   participation_modes: 100

@@ -1,3 +1,4 @@
 name: plate
+mesh: plate.msh
 reduce:
   mode: 3
