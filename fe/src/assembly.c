@@ -150,19 +150,24 @@ static void cm_view(const pz_sparse *A, cholmod_sparse *S)
 
 /* ---- helpers --------------------------------------------------------- */
 
+/* Errors of the helpers are reported as from fe_assemble. */
+#define AERR(c, ...) \
+    pz_error_at((c), PZ_ERR_INPUT, "fe_assemble", __FILE__, __LINE__, \
+                __VA_ARGS__)
+
 static const fe_group *need_group(pz_ctx *c, const fe_mesh *mesh,
                                   const char *group, const char *who,
                                   int *st)
 {
     const fe_group *g = fe_mesh_group(mesh, group);
     if (g == NULL) {
-        *st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: group '%s' is not a physical "
-                       "group of %s", who, group, mesh->path);
+        *st = AERR(c, "%s: group '%s' is not a physical group of %s", who,
+                   group, mesh->path);
         return NULL;
     }
     if (g->nnode == 0) {
-        *st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: group '%s' of %s is empty", who,
-                       group, mesh->path);
+        *st = AERR(c, "%s: group '%s' of %s is empty", who, group,
+                   mesh->path);
         return NULL;
     }
     return g;
@@ -177,9 +182,8 @@ static int elem_error(pz_ctx *c, const fe_mesh *mesh, int e,
     snprintf(msg, sizeof(msg), "%s", p ? p + 2 : c->msg);
     c->status = PZ_OK;
     c->msg[0] = '\0';
-    return PZ_ERROR(c, PZ_ERR_INPUT, "%s:%d: element %lld (%s): %s",
-                    mesh->path, mesh->eline[e], (long long)mesh->etag[e],
-                    secname, msg);
+    return AERR(c, "%s:%d: element %lld (%s): %s", mesh->path,
+                mesh->eline[e], (long long)mesh->etag[e], secname, msg);
 }
 
 static void top_vector(const fe_section_def *s, const double xc[3],
@@ -367,8 +371,10 @@ int fe_assemble(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
     /* patches -> element faces */
     for (k = 0; k < md->npatch; k++) {
         const fe_patch_def *p = &md->patch[k];
-        const fe_group *g = need_group(c, mesh, p->group, p->name, &st);
+        const fe_group *g;
         int j;
+        snprintf(who, sizeof(who), "patch %s", p->name);
+        g = need_group(c, mesh, p->group, who, &st);
         if (g == NULL) goto done;
         if (g->dim != 2 || g->nelem == 0) {
             st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: group '%s' has no surface "
@@ -776,9 +782,13 @@ static double vnorm(int n, const double *x)
     return sqrt(s);
 }
 
+/* Status for a failed CHOLMOD call. */
+#define CM_ERR(cm) \
+    ((cm).status == CHOLMOD_OUT_OF_MEMORY ? PZ_ERR_NOMEM : PZ_ERR_NUMERIC)
+
 /* Factor K and solve K x = b; *growth = ||K||_1 ||x|| / ||b||. */
-static int factor_solve(pz_ctx *c, const fe_system *sys, const double *b,
-                        double *x, double *growth)
+static int factor_solve(pz_ctx *c, const char *fn, const fe_system *sys,
+                        const double *b, double *x, double *growth)
 {
     cholmod_common cm;
     cholmod_sparse vK;
@@ -798,29 +808,27 @@ static int factor_solve(pz_ctx *c, const fe_system *sys, const double *b,
     B.dtype = CHOLMOD_DOUBLE;
     L = cholmod_l_analyze(&vK, &cm);
     if (L == NULL) {
-        st = PZ_ERROR(c, cm.status == CHOLMOD_OUT_OF_MEMORY ? PZ_ERR_NOMEM
-                                                           : PZ_ERR_NUMERIC,
+        st = pz_error_at(c, CM_ERR(cm), fn, __FILE__, __LINE__,
                       "cholmod_l_analyze failed (status %d)", cm.status);
         goto done;
     }
     cholmod_l_factorize(&vK, L, &cm);
     if (cm.status == CHOLMOD_NOT_POSDEF) {
-        st = PZ_ERROR(c, PZ_ERR_INPUT, "K is not positive definite (column "
+        st = pz_error_at(c, PZ_ERR_INPUT, fn, __FILE__, __LINE__,
+                         "K is not positive definite (column "
                       "%ld of %d): the model has a rigid-body or mechanism "
                       "mode, supports do not hold it (declare the case free,"
                       " or add supports)", (long)L->minor, n);
         goto done;
     }
     if (cm.status != CHOLMOD_OK) {
-        st = PZ_ERROR(c, cm.status == CHOLMOD_OUT_OF_MEMORY ? PZ_ERR_NOMEM
-                                                           : PZ_ERR_NUMERIC,
+        st = pz_error_at(c, CM_ERR(cm), fn, __FILE__, __LINE__,
                       "cholmod_l_factorize failed (status %d)", cm.status);
         goto done;
     }
     X = cholmod_l_solve(CHOLMOD_A, L, &B, &cm);
     if (X == NULL) {
-        st = PZ_ERROR(c, cm.status == CHOLMOD_OUT_OF_MEMORY ? PZ_ERR_NOMEM
-                                                           : PZ_ERR_NUMERIC,
+        st = pz_error_at(c, CM_ERR(cm), fn, __FILE__, __LINE__,
                       "cholmod_l_solve failed (status %d)", cm.status);
         goto done;
     }
@@ -851,7 +859,7 @@ int fe_system_check_supported(pz_ctx *c, const fe_system *sys)
         s ^= s << 13; s ^= s >> 7; s ^= s << 17;
         b[k] = (double)(s >> 11) / 9007199254740992.0 - 0.5;
     }
-    st = factor_solve(c, sys, b, x, &growth);
+    st = factor_solve(c, "fe_system_check_supported", sys, b, x, &growth);
     if (!st && !(growth < 1e13))
         st = PZ_ERROR(c, PZ_ERR_INPUT, "K is singular to working precision "
                       "(growth %.3g): the model has a rigid-body or "
@@ -868,7 +876,7 @@ int fe_static_solve(pz_ctx *c, const fe_system *sys, const double *f,
 {
     double growth, *r = NULL, *work = NULL, res;
     int st, k;
-    st = factor_solve(c, sys, f, u, &growth);
+    st = factor_solve(c, "fe_static_solve", sys, f, u, &growth);
     if (st) return st;
     r = (double *)pz_calloc(c, (size_t)sys->n + 1, sizeof(double));
     work = (double *)pz_malloc(c, (size_t)sys->n + 1, sizeof(double));

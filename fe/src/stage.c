@@ -29,6 +29,10 @@ extern char **environ;
 
 static const double DEG = 3.14159265358979323846 / 180.0;
 
+/* Case errors are reported as from the stage ("fe: case.yaml:3:5: ..."). */
+#define SERR(c, ...) \
+    pz_error_at((c), PZ_ERR_INPUT, "fe", __FILE__, __LINE__, __VA_ARGS__)
+
 /* ---- the keys -------------------------------------------------------- */
 
 const pz_keydef fe_keys[] = {
@@ -200,7 +204,7 @@ static int bad(pz_ctx *c, const pz_case *cs, const char *path,
 {
     char buf[512];
     pz_case_where(cs, path, buf, sizeof(buf));
-    return PZ_ERROR(c, PZ_ERR_INPUT, "%s: %s: %s", buf, path, what);
+    return SERR(c, "%s: %s: %s", buf, path, what);
 }
 
 static int need_real(pz_ctx *c, const pz_case *cs, const char *path,
@@ -707,8 +711,8 @@ int fe_case_mesh(pz_ctx *c, const pz_case *cs, const fe_case_model *cm,
     if (access(cm->mesh_path, R_OK) != 0) {
         char buf[512];
         pz_case_where(cs, "mesh", buf, sizeof(buf));
-        return PZ_ERROR(c, PZ_ERR_INPUT, "%s: mesh: cannot read %s: %s", buf,
-                        cm->mesh_path, strerror(errno));
+        return SERR(c, "%s: mesh: cannot read %s: %s", buf, cm->mesh_path,
+                    strerror(errno));
     }
     if (!ends_with(cm->mesh_path, ".geo"))
         return fe_mesh_read(c, cm->mesh_path, mesh);
@@ -970,6 +974,7 @@ static int fe_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     p = pz_stage_path(c, w, "mesh.vtu");
     if (!st && p == NULL) st = PZ_ERR_NOMEM;
     if (!st) st = fe_write_vtu(c, p, mesh, &cm->model, S);
+    PZ_FREE(c, &p);
     if (st) goto done;
     /* manifest data */
     man = pz_stage_manifest(w);

@@ -1,5 +1,5 @@
 # fe unit tests (see tests/CMakeLists.txt for the loop that builds them)
-set(PZ_UNITS_fe mesh element verif verif_long piezo)
+set(PZ_UNITS_fe mesh element verif verif_long piezo stage)
 set(PZ_LIBS_fe pz_fe SuiteSparse::CHOLMOD LAPACKE::LAPACKE m)
 set(PZ_EXTRA_fe_verif fe/fe_verif.c fe/fe_testmesh.c)
 set(PZ_EXTRA_fe_verif_long fe/fe_verif.c fe/fe_testmesh.c)
