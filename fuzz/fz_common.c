@@ -98,17 +98,18 @@ void fz_check_status(const pz_ctx *c, int st, const char *what)
     }
 }
 
-void fz_check_peak(const pz_ctx *c, size_t size, double factor,
-                   const char *what)
+int fz_check_peak(const pz_ctx *c, size_t size, double factor,
+                  const char *what)
 {
     double limit = factor * (double)size + 1048576.0;
     if (fz_verbose())
         fprintf(stderr, "  %s: peak %zu bytes for %zu input bytes\n", what,
                 c->peak_bytes, size);
-    if ((double)c->peak_bytes > limit)
-        fz_fail("%s: a %zu-byte input took %zu bytes at the peak (limit "
-                "%.0f): the reader allocates what the file claims, not what "
-                "it holds", what, size, c->peak_bytes, limit);
+    if ((double)c->peak_bytes <= limit) return 0;
+    fz_fail("%s: a %zu-byte input took %zu bytes at the peak (limit %.0f): "
+            "the reader allocates what the file claims, not what it holds",
+            what, size, c->peak_bytes, limit);
+    return 1;                                /* a known bug: tolerated */
 }
 
 void fz_ctx_end(pz_ctx *c, int st, const char *what)

@@ -50,8 +50,8 @@ void fz_ctx_end(pz_ctx *c, int st, const char *what);
  * below factor * size + 1 MiB for an input of size bytes.  A reader that
  * allocates what a count in the file asks for, before it has seen the
  * data, breaks it (a 100-byte file must not take 8 GB). */
-void fz_check_peak(const pz_ctx *c, size_t size, double factor,
-                   const char *what);
+int fz_check_peak(const pz_ctx *c, size_t size, double factor,
+                  const char *what);
 /* Check only the status and message of st (no leak check). */
 void fz_check_status(const pz_ctx *c, int st, const char *what);
 /* Report a broken contract on stderr and abort(); returns only when the
