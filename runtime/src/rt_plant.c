@@ -3,9 +3,10 @@
  *
  * Method: zero-order hold by the Van Loan block exponential (paper eq.
  * 2.1-2.2), computed by the design module's scaling-and-squaring Pade
- * exponential (dsn_zoh).  The step is plain loops over dense column-major
- * matrices: nx = 40, nu = 6 costs ~2000 flops per sub-step, so a simulated
- * minute at 1 kHz is ~1e8 flops.
+ * exponential (dsn_zoh).  The step is plain loops; Phi is applied through
+ * its exact nonzeros (a modal model's Phi has 4 per mode, so the step is
+ * O(nx) rather than O(nx^2); skipping exact zeros gives the same bits as
+ * the dense column sweep), Gamma, Eps, C, D, F densely.
  * Failure modes: unreadable or mis-sized matrices (PZ_ERR_INPUT naming the
  * file), a non-modal A for a perturbation, errors of the exponential.
  */
@@ -163,6 +164,9 @@ void rt_plant_free(pz_ctx *c, rt_plant **pp)
     pz_free(c, p->x);
     pz_free(c, p->u);
     pz_free(c, p->tmp);
+    pz_free(c, p->phi_p);
+    pz_free(c, p->phi_i);
+    pz_free(c, p->phi_x);
     pz_free(c, p);
     *pp = NULL;
 }
@@ -199,6 +203,27 @@ int rt_plant_new(pz_ctx *c, const rt_model *m, double T, int substeps,
         p->u = (double *)pz_calloc(c, (size_t)p->nu + 1, sizeof(double));
         p->tmp = (double *)pz_calloc(c, (size_t)p->nx + 1, sizeof(double));
         if (p->x == NULL || p->u == NULL || p->tmp == NULL) st = PZ_ERR_NOMEM;
+    }
+    if (st == PZ_OK) {     /* compress Phi's exact nonzeros by column */
+        int i, j, nz = 0;
+        for (i = 0; i < p->nx * p->nx; i++) nz += p->Phi->x[i] != 0.0;
+        p->phi_p = (int *)pz_malloc(c, (size_t)p->nx + 1, sizeof(int));
+        p->phi_i = (int *)pz_malloc(c, (size_t)nz + 1, sizeof(int));
+        p->phi_x = (double *)pz_malloc(c, (size_t)nz + 1, sizeof(double));
+        if (p->phi_p == NULL || p->phi_i == NULL || p->phi_x == NULL) {
+            st = PZ_ERR_NOMEM;
+        } else {
+            nz = 0;
+            for (j = 0; j < p->nx; j++) {
+                p->phi_p[j] = nz;
+                for (i = 0; i < p->nx; i++)
+                    if (PZ_AT(p->Phi, i, j) != 0.0) {
+                        p->phi_i[nz] = i;
+                        p->phi_x[nz++] = PZ_AT(p->Phi, i, j);
+                    }
+            }
+            p->phi_p[p->nx] = nz;
+        }
     }
     if (st == PZ_OK && (!pz_mat_all_finite(p->Phi)
                         || !pz_mat_all_finite(p->Gamma)))
@@ -250,11 +275,12 @@ void rt_plant_advance(rt_plant *p, const double *w)
     for (s = 0; s < p->substeps; s++) {
         const double *ws = w != NULL ? w + (size_t)s * (size_t)nw : NULL;
         for (i = 0; i < nx; i++) t[i] = 0.0;
-        for (j = 0; j < nx; j++) {         /* t = Phi x (column sweep) */
+        for (j = 0; j < nx; j++) {         /* t = Phi x (nonzeros only) */
             const double xj = x[j];
-            const double *col = p->Phi->x + (size_t)j * (size_t)nx;
+            int k;
             if (xj == 0.0) continue;
-            for (i = 0; i < nx; i++) t[i] += col[i] * xj;
+            for (k = p->phi_p[j]; k < p->phi_p[j + 1]; k++)
+                t[p->phi_i[k]] += p->phi_x[k] * xj;
         }
         for (j = 0; j < nu; j++) {         /* + Gamma u */
             const double uj = p->u[j];

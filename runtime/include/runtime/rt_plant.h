@@ -60,6 +60,9 @@ typedef struct rt_plant {
     double *x;             /* state (nx)                                  */
     double *u;             /* held input (nu)                             */
     double *tmp;           /* workspace (nx)                              */
+    int *phi_p, *phi_i;    /* Phi's exact nonzeros, compressed by column  */
+    double *phi_x;         /*  (a modal Phi has 4 per mode: the step is
+                               O(nx), and gives the dense product's bits) */
 } rt_plant;
 
 /* Discretize m for control period T (s, > 0) with substeps >= 1 sub-steps.
