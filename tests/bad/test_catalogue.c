@@ -15,7 +15,8 @@
  * The driver copies the entry's files (all but expect.txt) into a fresh
  * work folder, applies the setup steps in order, runs
  * "piezoshell <run>" there, and checks the exit code, that a failure
- * prints exactly one "piezoshell: error:" line, and that every
+ * prints exactly one "piezoshell: error:" line, last and on one line
+ * (warnings may come before it), and that every
  * '|'-separated word occurs in that line (in the whole output for exit
  * 0).  Setup steps (paths relative to the work folder, '@/' = the source
  * tree):
@@ -416,8 +417,14 @@ static void test_entry(void **state)
                  "expected one", nerr);
     }
     if (errline != NULL) {
-        char *nl = strchr(errline, '\n');
-        if (nl) *nl = '\0';
+        char *nl = strchr(errline, '\n'), *q;
+        if (nl) {
+            *nl = '\0';
+            for (q = nl + 1; *q == ' ' || *q == '\n' || *q == '\r'; q++) { }
+            if (*q != '\0' && reason[0] == '\0')
+                snprintf(reason, sizeof(reason), "the message is not one "
+                         "line (more output after it)");
+        }
     } else {
         errline = out;
     }

@@ -1,0 +1,2 @@
+name: tiny
+"desi\ngn": {T: 1.0e-3}
