@@ -17,7 +17,8 @@
  * runs the Linux real-time harness instead (runtime/targets/linux: the
  * fixed 32/32 build paced by clock_nanosleep at 1 kHz, the plant in a
  * separate process) and prints the wake-latency histogram, overruns and
- * lost samples.
+ * lost samples.  With PZ_RT_PRIO=N in the environment the process first
+ * asks for SCHED_FIFO priority N and locked memory (rt_linux_realtime).
  */
 #define _GNU_SOURCE
 #include <stdio.h>
@@ -126,6 +127,11 @@ static int run_rt(const char *src, double seconds)
         return 1;
     }
     rt_plant_proc_hal(pp, &hal);
+    if (getenv("PZ_RT_PRIO") != NULL) {     /* opt-in: SCHED_FIFO */
+        char why[256];
+        int rc = rt_linux_realtime(atoi(getenv("PZ_RT_PRIO")), why, sizeof why);
+        printf("real-time scheduling: %s%s\n", rc == 0 ? "" : "not set: ", why);
+    }
     rt_loop_cfg_default(&lc, 1, 1);
     rt_chain_adc_rails(&ch, &lc.y_min[0], &lc.y_max[0]);
     rt_chain_u_limits(&ch, &lo, &hi);

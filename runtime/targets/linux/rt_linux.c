@@ -10,9 +10,12 @@
 #include <errno.h>
 #include <math.h>
 #include <poll.h>
+#include <sched.h>
+#include <stdio.h>
 #include <signal.h>
 #include <string.h>
 #include <sys/prctl.h>
+#include <sys/mman.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -244,6 +247,24 @@ void rt_plant_proc_hal(rt_plant_proc *pp, rt_hal *hal)
 }
 
 /* ---- pacing --------------------------------------------------------------- */
+
+int rt_linux_realtime(int prio, char *why, size_t size)
+{
+    struct sched_param sp;
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+        snprintf(why, size, "mlockall: %s", strerror(errno));
+        return -1;
+    }
+    memset(&sp, 0, sizeof sp);
+    sp.sched_priority = prio;
+    if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+        snprintf(why, size, "sched_setscheduler(SCHED_FIFO, %d): %s", prio,
+                 strerror(errno));
+        return -1;
+    }
+    snprintf(why, size, "SCHED_FIFO priority %d, memory locked", prio);
+    return 0;
+}
 
 static void rt_ts_add(struct timespec *ts, double s)
 {

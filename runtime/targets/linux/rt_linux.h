@@ -29,6 +29,7 @@
 #ifndef RT_LINUX_H
 #define RT_LINUX_H
 
+#include <stddef.h>
 #include <stdint.h>
 #include <sys/types.h>
 
@@ -95,6 +96,12 @@ int rt_plant_proc_trace(pz_ctx *c, rt_plant_proc *pp, long cap);
 /* The HAL for the loop (read and write over the socket; wait NULL: the
  * pacing is rt_linux_run's). */
 void rt_plant_proc_hal(rt_plant_proc *pp, rt_hal *hal);
+
+/* Opt in to real-time scheduling for the calling process: lock its
+ * memory (mlockall) and run it SCHED_FIFO at priority prio (1-99).
+ * Returns 0, or -1 with the reason in why (an unprivileged user gets
+ * EPERM).  Nothing is changed on failure beyond what succeeded. */
+int rt_linux_realtime(int prio, char *why, size_t size);
 
 /* Run n ticks of L paced at T seconds; control switched on at tick
  * on_tick (-1: never).  Fills st.  Returns 0, or -1 when the clock fails. */
