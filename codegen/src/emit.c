@@ -504,7 +504,7 @@ static void emit_row(sbuf *b, const cg_impl *im, int i, const char *dv,
     const char *sa[2], *sy[64], *sg[64];
     char ybuf[64][16], gbuf[64][16];
     int64_t qa[2];
-    int j, first, na, nb, ng, F = im->F[i];
+    int j, first, na, nb = 0, ng, F = im->F[i];
     int ny = im->ny, nu = im->nu;
     sa[0] = x0;
     sa[1] = x1;
@@ -530,17 +530,32 @@ static void emit_row(sbuf *b, const cg_impl *im, int i, const char *dv,
     sb_printf(b, "        int64_t aa =");
     na = emit_terms(b, "a", i, qa, 2, sa, &first);
     sb_printf(b, "%s;\n", na ? "" : " 0");
-    first = 1;
-    sb_printf(b, "        int64_t ab =");
-    nb = emit_terms(b, "b", i, im->qb + (size_t)i * ny, ny, sy, &first);
-    sb_printf(b, "%s;\n", nb ? "" : " 0");
+    {
+        /* y group: b, or bs while the internal model is held */
+        int ns;
+        sb_printf(b, "        int64_t ab = hold ? (int64_t)(");
+        first = 1;
+        ns = emit_terms(b, "bs", i, im->qs + (size_t)i * ny, ny, sy, &first);
+        sb_printf(b, "%s)", ns ? "" : "0");
+        if (ns && F - im->fs[i] > 0)
+            sb_printf(b, " * INT64_C(%lld)",
+                      (long long)((int64_t)1 << (F - im->fs[i])));
+        sb_printf(b, "\n            : (int64_t)(");
+        first = 1;
+        nb = emit_terms(b, "b", i, im->qb + (size_t)i * ny, ny, sy, &first);
+        sb_printf(b, "%s)", nb ? "" : "0");
+        if (nb && F - im->fb[i] > 0)
+            sb_printf(b, " * INT64_C(%lld)",
+                      (long long)((int64_t)1 << (F - im->fb[i])));
+        sb_printf(b, ";\n");
+    }
     first = 1;
     sb_printf(b, "        int64_t ag =");
     ng = emit_terms(b, "g", i, im->qg + (size_t)i * nu, nu, sg, &first);
     sb_printf(b, "%s;\n", ng ? "" : " 0");
     sb_printf(b, "        %s = (", dv);
     emit_aligned(b, "aa", F - im->fa[i], 1);
-    emit_aligned(b, "ab", F - im->fb[i], 0);
+    emit_aligned(b, "ab", 0, 0);
     if (ng)
         emit_aligned(b, "ag", F - im->fg[i], 0);
     else
@@ -897,6 +912,12 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
         QROW(b, qb, fb, i, ny);
         sb_printf(&b, "%s\n", i + 1 < nz ? "," : "");
     }
+    sb_printf(&b, "    },\n    /* bs: y coefficients while the internal model is held */\n    {\n");
+    for (i = 0; i < nz; i++) {
+        sb_printf(&b, "     ");
+        QROW(bs, qs, fs, i, ny);
+        sb_printf(&b, "%s\n", i + 1 < nz ? "," : "");
+    }
     sb_printf(&b, "    },\n    /* g: anti-windup coefficients (u_app - u) */\n    {\n");
     for (i = 0; i < nz; i++) {
         sb_printf(&b, "     ");
@@ -1003,6 +1024,9 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
                 sb_printf(&b, " %lld", (long long)im->qb[(size_t)i * ny + j]);
             for (j = 0; j < nu; j++)
                 sb_printf(&b, " %lld", (long long)im->qg[(size_t)i * nu + j]);
+            sb_printf(&b, " %d", im->F[i] - im->fs[i]);
+            for (j = 0; j < ny; j++)
+                sb_printf(&b, " %lld", (long long)im->qs[(size_t)i * ny + j]);
         } else {
             sb_printf(&b, "row 0 0 0 0");
             for (j = 0; j < 2; j++)
@@ -1011,6 +1035,9 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
                 sb_printf(&b, " %.17g", im->b[(size_t)i * ny + j]);
             for (j = 0; j < nu; j++)
                 sb_printf(&b, " %.17g", im->g[(size_t)i * nu + j]);
+            sb_printf(&b, " 0");
+            for (j = 0; j < ny; j++)
+                sb_printf(&b, " %.17g", im->bs[(size_t)i * ny + j]);
         }
         sb_printf(&b, "\n");
     }

@@ -38,6 +38,9 @@ void cg_impl_free(pz_ctx *c, cg_impl **pim)
     pz_free(c, im->S);
     pz_free(c, im->a);
     pz_free(c, im->b);
+    pz_free(c, im->bs);
+    pz_free(c, im->qs);
+    pz_free(c, im->fs);
     pz_free(c, im->g);
     pz_free(c, im->cm);
     pz_free(c, im->dm);
@@ -233,6 +236,9 @@ int cg_impl_build_ex(pz_ctx *c, const cg_real *r, const cg_scale *s,
     ALLOC(S, nz, double);
     ALLOC(a, 2 * nz, double);
     ALLOC(b, nz * ny, double);
+    ALLOC(bs, nz * ny, double);
+    ALLOC(qs, nz * ny, int64_t);
+    ALLOC(fs, nz, int);
     ALLOC(g, nz * nu, double);
     ALLOC(cm, nu * nz, double);
     ALLOC(dm, nu * ny, double);
@@ -274,15 +280,19 @@ int cg_impl_build_ex(pz_ctx *c, const cg_real *r, const cg_scale *s,
             im->a[2 * (i0 + 1)] = -r->e[k];
         }
         for (i = i0; i < r->bstart[k + 1]; i++) {
-            for (j = 0; j < ny; j++)
+            for (j = 0; j < ny; j++) {
                 im->b[(size_t)i * ny + j] = PZ_AT(r->B, i, j) * hw->y_fs / s->S[i];
+                im->bs[(size_t)i * ny + j] = PZ_AT(r->Bsat, i, j) * hw->y_fs / s->S[i];
+            }
             for (j = 0; j < nu; j++)
                 im->g[(size_t)i * nu + j] = PZ_AT(r->G, i, j) * Ku / s->S[i];
         }
         if (r->bkind[k] == CG_BLK_RESONATOR) {
             /* effective B row 2 = p2 - e p1, so p2 = beta2 + e beta1 */
-            for (j = 0; j < ny; j++)
+            for (j = 0; j < ny; j++) {
                 im->b[(size_t)(i0 + 1) * ny + j] += r->e[k] * im->b[(size_t)i0 * ny + j];
+                im->bs[(size_t)(i0 + 1) * ny + j] += r->e[k] * im->bs[(size_t)i0 * ny + j];
+            }
             for (j = 0; j < nu; j++)
                 im->g[(size_t)(i0 + 1) * nu + j] += r->e[k] * im->g[(size_t)i0 * nu + j];
         }
@@ -309,21 +319,23 @@ int cg_impl_build_ex(pz_ctx *c, const cg_real *r, const cg_scale *s,
         im->xmax = ((int64_t)1 << (sb - 1)) - 1;
         im->ulimq = (int64_t)floor(im->ulim * (double)im->xmax);
         for (i = 0; i < nz; i++) {
-            const double *co[3];
-            int len[3], f[3];
-            double X[3], bnd;
-            int64_t *q[3];
+            const double *co[4];
+            int len[4], f[4];
+            double X[4], bnd;
+            int64_t *q[4];
             co[0] = im->a + 2 * i;   len[0] = 2;  X[0] = XA; q[0] = im->qa + 2 * i;
             co[1] = im->b + (size_t)i * ny; len[1] = ny; X[1] = XA;
             q[1] = im->qb + (size_t)i * ny;
             co[2] = im->g + (size_t)i * nu; len[2] = nu; X[2] = XG;
             q[2] = im->qg + (size_t)i * nu;
+            co[3] = im->bs + (size_t)i * ny; len[3] = ny; X[3] = XA;
+            q[3] = im->qs + (size_t)i * ny;
             {
                 /* a resonator's e is stored split, e_hi 2^esplit + e_lo */
-                double qm[3] = {0.0, 0.0, 0.0};
+                double qm[4] = {0.0, 0.0, 0.0, 0.0};
                 if (rkind[i] == CG_BLK_RESONATOR)
                     qm[0] = ldexp(1.0, coef_bits - 1 + im->esplit) - 1.0;
-                if ((st = quant_row(c, coef_bits, 3, co, len, X, qm, q, f,
+                if ((st = quant_row(c, coef_bits, 4, co, len, X, qm, q, f,
                                     &im->F[i], &bnd, "state", i))) {
                     pz_free(c, rkind);
                     goto done;
@@ -332,6 +344,7 @@ int cg_impl_build_ex(pz_ctx *c, const cg_real *r, const cg_scale *s,
             im->fa[i] = f[0];
             im->fb[i] = f[1];
             im->fg[i] = f[2];
+            im->fs[i] = f[3];
             if (bnd > big)
                 big = bnd;
         }
@@ -377,6 +390,13 @@ int cg_impl_build_ex(pz_ctx *c, const cg_real *r, const cg_scale *s,
                     Fr = im->fb[ii];
                 if (mg > 0.0 && im->fg[ii] > Fr)
                     Fr = im->fg[ii];
+                {
+                    double ms = 0.0;
+                    for (jj = 0; jj < ny; jj++)
+                        ms = fmax(ms, fabs(im->bs[(size_t)ii * ny + jj]));
+                    if (ms > 0.0 && im->fs[ii] > Fr)
+                        Fr = im->fs[ii];
+                }
                 im->F[ii] = Fr < 1 ? 1 : Fr;
             }
             im->qa[2 * i0] = 0;
@@ -577,15 +597,20 @@ void cg_emu_output(cg_emu *e, const double *y, double *u)
 void cg_emu_update(cg_emu *e, const double *y, const double *u_app)
 {
     const cg_impl *im = e->im;
-    int k, r, j, ny = im->ny, nu = im->nu;
+    int k, r, j, ny = im->ny, nu = im->nu, hold = 0;
     double du[64], d[2];
+    const double *bt;
     for (j = 0; j < nu && j < 64; j++) {
         du[j] = u_app[j] - e->ulin[j];
         if (du[j] > 2.0 || du[j] < -2.0) {
             du[j] = du[j] > 0 ? 2.0 : -2.0;
             e->status |= CG_ST_SAT_DU;
         }
+        if (du[j] > 1.0 / 256.0 || du[j] < -1.0 / 256.0)
+            hold = 1;
     }
+    e->status = hold ? e->status | CG_ST_HOLD : e->status & ~(unsigned)CG_ST_HOLD;
+    bt = hold ? im->bs : im->b;
     for (k = 0; k < im->nblk; k++) {
         int i0 = im->bstart[k], sz = im->bstart[k + 1] - i0;
         for (r = 0; r < sz; r++) {
@@ -599,7 +624,7 @@ void cg_emu_update(cg_emu *e, const double *y, const double *u_app)
                     v += im->a[2 * i + 1] * e->x[i0 + 1];
             }
             for (j = 0; j < ny; j++)
-                v += im->b[(size_t)i * ny + j] * y[j];
+                v += bt[(size_t)i * ny + j] * y[j];
             for (j = 0; j < nu; j++)
                 v += im->g[(size_t)i * nu + j] * du[j];
             if (im->bkind[k] == CG_BLK_RESONATOR) {
@@ -693,17 +718,26 @@ int cg_emu_output_q(cg_emu *e, const int64_t *y, int64_t *u)
 int cg_emu_update_q(cg_emu *e, const int64_t *y, const int64_t *u_app)
 {
     const cg_impl *im = e->im;
-    int k, r, j, ny = im->ny, nu = im->nu;
+    int k, r, j, ny = im->ny, nu = im->nu, hold = 0;
     int64_t du[64], dd[2], wide = (int64_t)1 << im->state_bits;
-    for (j = 0; j < nu && j < 64; j++)
+    int64_t thr = (int64_t)1 << (im->state_bits - 9);   /* 1/256 of FS */
+    const int64_t *qbt;
+    const int *fbt;
+    for (j = 0; j < nu && j < 64; j++) {
         du[j] = sat64(u_app[j] - e->ulinq[j], wide, &e->status, CG_ST_SAT_DU);
+        if (du[j] > thr || du[j] < -thr)
+            hold = 1;
+    }
+    e->status = hold ? e->status | CG_ST_HOLD : e->status & ~(unsigned)CG_ST_HOLD;
+    qbt = hold ? im->qs : im->qb;
+    fbt = hold ? im->fs : im->fb;
     for (k = 0; k < im->nblk; k++) {
         int i0 = im->bstart[k], sz = im->bstart[k + 1] - i0;
         for (r = 0; r < sz; r++) {
             int i = i0 + r, f[3];
             int64_t acc[3] = {0, 0, 0}, d;
             f[0] = im->fa[i];
-            f[1] = im->fb[i];
+            f[1] = fbt[i];
             f[2] = im->fg[i];
             if (mac(&acc[0], im->qa[2 * i], e->xq[i0], &e->max_partial))
                 return PZ_ERR_INTERNAL;
@@ -711,7 +745,7 @@ int cg_emu_update_q(cg_emu *e, const int64_t *y, const int64_t *u_app)
                 && mac(&acc[0], im->qa[2 * i + 1], e->xq[i0 + 1], &e->max_partial))
                 return PZ_ERR_INTERNAL;
             for (j = 0; j < ny; j++)
-                if (mac(&acc[1], im->qb[(size_t)i * ny + j], y[j], &e->max_partial))
+                if (mac(&acc[1], qbt[(size_t)i * ny + j], y[j], &e->max_partial))
                     return PZ_ERR_INTERNAL;
             for (j = 0; j < nu; j++)
                 if (mac(&acc[2], im->qg[(size_t)i * nu + j], du[j], &e->max_partial))

@@ -43,6 +43,7 @@ void cg_real_free(pz_ctx *c, cg_real **r)
     pz_mat_free(c, &(*r)->G);
     pz_mat_free(c, &(*r)->C);
     pz_mat_free(c, &(*r)->D);
+    pz_mat_free(c, &(*r)->Bsat);
     pz_mat_free(c, &(*r)->P);
     PZ_FREE(c, r);
 }
@@ -69,6 +70,7 @@ static int real_alloc(pz_ctx *c, int nz, int ny, int nu, cg_real **out)
         || (st = pz_mat_new(c, nz, nu, &r->G))
         || (st = pz_mat_new(c, nu, nz, &r->C))
         || (st = pz_mat_new(c, nu, ny, &r->D))
+        || (st = pz_mat_new(c, nz, ny, &r->Bsat))
         || (st = pz_mat_eye(c, nz, &r->P)))
         goto done;
     st = PZ_OK;
@@ -85,7 +87,7 @@ int cg_real_from_blocks(pz_ctx *c, int nblk, const int *kind,
                         const pz_mat *D, cg_real **out)
 {
     cg_real *r = NULL;
-    int st, k, nz = 0, q = 0;
+    int st, k, nz = 0, q = 0, i0;
     *out = NULL;
     if (nblk < 1 || !kind || !blkA || !B || !G || !C || !D)
         return PZ_ERROR(c, PZ_ERR_INTERNAL, "missing argument");
@@ -100,7 +102,7 @@ int cg_real_from_blocks(pz_ctx *c, int nblk, const int *kind,
         return st;
     r->nblk = nblk;
     for (k = 0; k < nblk; k++) {
-        int i0 = q;
+        i0 = q;
         r->bstart[k] = i0;
         r->bkind[k] = kind[k];
         if (kind[k] == CG_BLK_REAL) {
@@ -128,6 +130,12 @@ int cg_real_from_blocks(pz_ctx *c, int nblk, const int *kind,
     }
     r->bstart[nblk] = nz;
     pz_mat_copy(c, B, r->B);
+    pz_mat_copy(c, B, r->Bsat);
+    for (k = 0; k < nblk; k++)
+        if (kind[k] == CG_BLK_RESONATOR)
+            for (q = r->bstart[k]; q < r->bstart[k] + 2; q++)
+                for (i0 = 0; i0 < B->n; i0++)
+                    PZ_AT(r->Bsat, q, i0) = 0.0;
     pz_mat_copy(c, G, r->G);
     pz_mat_copy(c, C, r->C);
     pz_mat_copy(c, D, r->D);
@@ -461,6 +469,24 @@ int cg_realize(pz_ctx *c, const cg_design *d, cg_real **out)
         goto done;
     pz_mat_copy(c, AP, r->B);
     pz_mat_free(c, &AP);
+    {
+        /* Bsat = P^-1 [Bc_est; 0]: the internal model held */
+        pz_mat *Bz = NULL;
+        if ((st = pz_mat_dup(c, d->Bc, &Bz)))
+            goto done;
+        for (j = 0; j < ny; j++)
+            for (i = n; i < nx; i++)
+                PZ_AT(Bz, i, j) = 0.0;
+        st = pz_mat_mul(c, 0, 0, Pi, Bz, &AP);
+        pz_mat_free(c, &Bz);
+        if (st)
+            goto done;
+        pz_mat_copy(c, AP, r->Bsat);
+        for (j = 0; j < ny; j++)
+            for (i = n; i < nx; i++)
+                PZ_AT(r->Bsat, i, j) = 0.0;     /* exactly, by structure */
+        pz_mat_free(c, &AP);
+    }
     if ((st = pz_mat_mul(c, 0, 0, Pi, d->Bcu, &AP)))
         goto done;
     pz_mat_copy(c, AP, r->G);
@@ -542,12 +568,18 @@ int cg_real_check(pz_ctx *c, const cg_design *d, const cg_real *r,
     int nu = r->nu, ni = r->ny + r->nu, k, t, i, st = PZ_OK;
     double complex *H1 = pz_malloc(c, (size_t)nu * ni, sizeof *H1);
     double complex *H2 = pz_malloc(c, (size_t)nu * ni, sizeof *H2);
+    pz_mat *Bz = NULL;
     double worst = 0.0;
     *err = HUGE_VAL;
     if (!H1 || !H2) {
         st = PZ_ERR_NOMEM;
         goto done;
     }
+    if ((st = pz_mat_dup(c, d->Bc, &Bz)))
+        goto done;
+    for (k = d->n_est; k < Bz->m; k++)
+        for (i = 0; i < Bz->n; i++)
+            PZ_AT(Bz, k, i) = 0.0;
     for (k = 0; k < nfreq; k++) {
         /* log grid from 1e-4 rad to 0.999 pi */
         double w = 1e-4 * pow(0.999 * M_PI / 1e-4, (double)k / (nfreq - 1));
@@ -565,11 +597,20 @@ int cg_real_check(pz_ctx *c, const cg_design *d, const cg_real *r,
             n1 += creal(H1[i] * conj(H1[i]));
             nd += creal((H1[i] - H2[i]) * conj(H1[i] - H2[i]));
         }
+        /* the held internal model: [Bc_est; 0] against Bsat */
+        if ((st = freq_resp(c, d->Ac, Bz, d->Bcu, d->Cc, d->Dc, cexp(I * w), H1))
+            || (st = freq_resp(c, r->A, r->Bsat, r->G, r->C, r->D, cexp(I * w), H2)))
+            goto done;
+        for (i = 0; i < nu * r->ny; i++) {
+            n1 += creal(H1[i] * conj(H1[i]));
+            nd += creal((H1[i] - H2[i]) * conj(H1[i] - H2[i]));
+        }
         if (n1 > 0.0 && sqrt(nd / n1) > worst)
             worst = sqrt(nd / n1);
     }
     *err = worst;
 done:
+    pz_mat_free(c, &Bz);
     pz_free(c, H1);
     pz_free(c, H2);
     return st;

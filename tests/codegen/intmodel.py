@@ -5,7 +5,10 @@ the generated <prefix>_internal.h (it shares no code with the emitter).
 
     python3 intmodel.py ctrl_model.txt [--stress N]
 
-Reads the tables and test vectors of <prefix>_model.txt, runs the vectors
+Reads the tables and test vectors of <prefix>_model.txt (row lines:
+F, the shifts F - f of the groups a, b, g, the integers of a, b, g, then
+the shift and integers of bs, used instead of b while |du| > FS/256),
+runs the vectors
 with Python integers (which cannot overflow), asserts that every partial
 sum of the C evaluation order fits in int64, and that every output equals
 the vector's u bit for bit.  --stress N then runs N steps of extreme
@@ -71,12 +74,16 @@ class Ctrl:
         self.ulim = m["ulim"]
         self.esc = 1 << m["esplit"]
 
-    def row(self, i, x0, x1, y, du):
+    def row(self, i, x0, x1, y, du, hold):
         r = self.m["rows"][i]
         F, sa, sb, sg = r[0:4]
         a = r[4:6]
         b = r[6:6 + self.ny]
         g = r[6 + self.ny:6 + self.ny + self.nu]
+        o = 6 + self.ny + self.nu
+        if hold:              # internal model held: bs and its shift
+            sb = r[o]
+            b = r[o + 1:o + 1 + self.ny]
         aa = chk(chk(a[0] * x0) + chk(a[1] * x1))
         ab = 0
         for j in range(self.ny):
@@ -108,20 +115,22 @@ class Ctrl:
 
     def update(self, y, ua):
         du = [sat(chk(ua[j] - self.ulin[j]), self.wide) for j in range(self.nu)]
+        thr = self.wide >> 9          # 1/256 of full scale
+        hold = any(abs(d) > thr for d in du)
         x = self.x
         for kind, i in self.m["blocks"]:
             if kind == 0:
-                d0 = self.row(i, x[i], 0, y, du)
+                d0 = self.row(i, x[i], 0, y, du, hold)
                 x[i] = sat(chk(x[i] + d0), self.xmax)
             elif kind == 1:
-                d0 = self.row(i, x[i], x[i + 1], y, du)
-                d1 = self.row(i + 1, x[i], x[i + 1], y, du)
+                d0 = self.row(i, x[i], x[i + 1], y, du, hold)
+                d1 = self.row(i + 1, x[i], x[i + 1], y, du, hold)
                 x[i] = sat(chk(x[i] + d0), self.xmax)
                 x[i + 1] = sat(chk(x[i + 1] + d1), self.xmax)
             else:
-                d0 = self.row(i, chk(x[i + 1] * self.esc), x[i + 1], y, du)
+                d0 = self.row(i, chk(x[i + 1] * self.esc), x[i + 1], y, du, hold)
                 x[i] = sat(chk(x[i] + d0), self.xmax)
-                d1 = self.row(i + 1, chk(x[i] * self.esc), x[i], y, du)
+                d1 = self.row(i + 1, chk(x[i] * self.esc), x[i], y, du, hold)
                 x[i + 1] = sat(chk(x[i + 1] + d1), self.xmax)
 
 

@@ -85,6 +85,9 @@ typedef struct cg_real {
     double *e;            /* nblk resonator coefficient (0 otherwise)      */
     double *theta;        /* nblk resonator angle (rad; 0 otherwise)       */
     pz_mat *A, *B, *G, *C, *D;
+    pz_mat *Bsat;         /* nz x ny: B while the output saturates, with the
+                             internal model held (conditional integration):
+                             P^-1 [Bc_estimator; 0]                        */
     pz_mat *P;            /* nz x nz                                       */
     double offblock;      /* max |P^-1 Ac P| outside the blocks, relative  */
     double cond_P;        /* ||P||_1 ||P^-1||_1                            */
@@ -108,7 +111,8 @@ void cg_real_free(pz_ctx *c, cg_real **r);
 /* Largest relative difference ||H_d(z) - H_r(z)||_F / ||H_d(z)||_F over
  * nfreq points z = exp(i w), w in (0, pi) log-spaced, of the transfer
  * functions from [y, u_app - u] to u of the design and of the realization
- * (points within 1e-6 rad of a tone are skipped). */
+ * (points within 1e-6 rad of a tone are skipped), and of the held form:
+ * (Ac, [Bc_estimator; 0]) against (A, Bsat). */
 int cg_real_check(pz_ctx *c, const cg_design *d, const cg_real *r,
                   int nfreq, double *err);
 
@@ -136,7 +140,10 @@ void cg_scale_free(pz_ctx *c, cg_scale **s);
  * Row i of the state update (block order, state by state):
  *   z_i += a_i . zsrc + b_i . y + g_i . du,  du = u_app - u_lin
  * zsrc the old states of the block, except row 2 of a resonator, which
- * uses the new z_1.  u_lin = c . z + d . y,  u = clamp(u_lin, +-ulim).
+ * uses the new z_1.  While the output saturates (|du_m| > 1/256 of full
+ * scale for some m) b is replaced by bs: the internal model is held (it
+ * keeps rotating, its input is suspended: conditional integration) and the
+ * estimator runs on as before.  u_lin = c . z + d . y,  u = clamp(u_lin, +-ulim).
  * All signals as fractions: y of y_fs, u of u_fs, z_i of S_i. */
 typedef struct cg_impl {
     int numeric, coef_bits, state_bits;
@@ -146,11 +153,14 @@ typedef struct cg_impl {
     double *a;            /* nz x 2 row-major: coefficient on the block's
                              first and second state (0 for a 1x1 block)  */
     double *b, *g;        /* nz x ny, nz x nu row-major                    */
+    double *bs;           /* nz x ny: b while saturated (internal model held) */
     double *cm, *dm;      /* nu x nz, nu x ny row-major                    */
     double ulim;          /* output clamp (fraction of u_fs)               */
     /* fixed point: q = round(coef * 2^f) */
     int64_t *qa, *qb, *qg, *qc, *qd;   /* same shapes                      */
+    int64_t *qs;          /* nz x ny, quantized bs                          */
     int *fa, *fb, *fg;    /* nz group exponents                            */
+    int *fs;              /* nz exponent of the bs group                    */
     int *F;               /* nz row exponent (max of the groups)           */
     int *fc, *fd, *Fu;    /* nu                                            */
     int64_t xmax;         /* 2^(state_bits-1) - 1                          */
@@ -196,7 +206,8 @@ enum {
     CG_ST_SAT_U_ANY = 2u,  /* sticky: an output was clamped                */
     CG_ST_SAT_X = 4u,      /* sticky: a state store saturated              */
     CG_ST_SAT_DU = 8u,     /* sticky: u_app - u clipped to +-2 full scale  */
-    CG_ST_FAULT = 16u      /* sticky: non-finite input (float/double)      */
+    CG_ST_FAULT = 16u,     /* sticky: non-finite input (float/double)      */
+    CG_ST_HOLD = 32u       /* the last update held the internal model      */
 };
 
 typedef struct cg_emu {

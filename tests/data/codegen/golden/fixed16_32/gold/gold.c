@@ -25,6 +25,7 @@ typedef char gold_asr_check[(((int64_t)-5) >> 1) == -3 ? 1 : -1];
 #define TB (&gold_tables)
 #define XMAX ((int64_t)2147483647)          /* 2^31 - 1                     */
 #define WIDE ((int64_t)1 << 32)       /* clip of u_lin and du: 2 x FS   */
+#define HOLD_THR ((int64_t)1 << (32 - 9))  /* |du| > FS/256: saturated  */
 
 static int64_t sat_(int64_t v, int64_t lim, uint32_t *st, uint32_t flag)
 {
@@ -85,20 +86,31 @@ void gold_update(gold_state *s, const gold_sig *y,
 {
     int32_t *x = s->x;
     int64_t du[GOLD_NU], d0, d1;
-    int m;
-    for (m = 0; m < GOLD_NU; m++)
+    int m, hold = 0;
+    for (m = 0; m < GOLD_NU; m++) {
         du[m] = sat_((int64_t)u_applied[m] - s->ulin[m], WIDE, &s->status,
                      GOLD_ST_SAT_DU);
+        if (du[m] > HOLD_THR || du[m] < -HOLD_THR)
+            hold = 1;
+    }
+    /* anti-windup: while the output saturates the internal model is held
+     * (its y input suspended: the tables bs instead of b) */
+    if (hold)
+        s->status |= GOLD_ST_HOLD;
+    else
+        s->status &= ~GOLD_ST_HOLD;
     /* block 1: real pole, state 0 */
     {   /* row 0: F = 18 */
         int64_t aa =
             (int64_t)TB->a[0][0] * x[0];
-        int64_t ab =
-            (int64_t)TB->b[0][0] * y[0];
+        int64_t ab = hold ? (int64_t)(
+            (int64_t)TB->bs[0][0] * y[0]) * INT64_C(16)
+            : (int64_t)(
+            (int64_t)TB->b[0][0] * y[0]) * INT64_C(16);
         int64_t ag =
             (int64_t)TB->g[0][0] * du[0];
         d0 = (aa
-              + ab * INT64_C(16)
+              + ab
               + ag * INT64_C(128)
               + INT64_C(131072)) >> 18;
     }
@@ -108,12 +120,14 @@ void gold_update(gold_state *s, const gold_sig *y,
         int64_t aa =
             (int64_t)TB->a[1][0] * x[1]
             + (int64_t)TB->a[1][1] * x[2];
-        int64_t ab =
-            (int64_t)TB->b[1][0] * y[0];
+        int64_t ab = hold ? (int64_t)(
+            (int64_t)TB->bs[1][0] * y[0]) * INT64_C(16)
+            : (int64_t)(
+            (int64_t)TB->b[1][0] * y[0]) * INT64_C(16);
         int64_t ag =
             (int64_t)TB->g[1][0] * du[0];
         d0 = (aa
-              + ab * INT64_C(16)
+              + ab
               + ag * INT64_C(128)
               + INT64_C(131072)) >> 18;
     }
@@ -121,12 +135,14 @@ void gold_update(gold_state *s, const gold_sig *y,
         int64_t aa =
             (int64_t)TB->a[2][0] * x[1]
             + (int64_t)TB->a[2][1] * x[2];
-        int64_t ab =
-            (int64_t)TB->b[2][0] * y[0];
+        int64_t ab = hold ? (int64_t)(
+            (int64_t)TB->bs[2][0] * y[0]) * INT64_C(16)
+            : (int64_t)(
+            (int64_t)TB->b[2][0] * y[0]) * INT64_C(16);
         int64_t ag =
             (int64_t)TB->g[2][0] * du[0];
         d1 = (aa
-              + ab * INT64_C(16)
+              + ab
               + ag * INT64_C(256)
               + INT64_C(131072)) >> 18;
     }
@@ -138,11 +154,12 @@ void gold_update(gold_state *s, const gold_sig *y,
         int64_t aa =
             (int64_t)TB->a[3][0] * ((int64_t)x[4] * INT64_C(32768))
             + (int64_t)TB->a[3][1] * x[4];
-        int64_t ab =
-            (int64_t)TB->b[3][0] * y[0];
+        int64_t ab = hold ? (int64_t)(0)
+            : (int64_t)(
+            (int64_t)TB->b[3][0] * y[0]) * INT64_C(65536);
         int64_t ag = 0;
         d0 = (aa
-              + ab * INT64_C(65536)
+              + ab
               + ag
               + INT64_C(536870912)) >> 30;
     }
@@ -151,11 +168,12 @@ void gold_update(gold_state *s, const gold_sig *y,
         int64_t aa =
             (int64_t)TB->a[4][0] * ((int64_t)x[3] * INT64_C(32768))
             + (int64_t)TB->a[4][1] * x[3];
-        int64_t ab =
-            (int64_t)TB->b[4][0] * y[0];
+        int64_t ab = hold ? (int64_t)(0)
+            : (int64_t)(
+            (int64_t)TB->b[4][0] * y[0]) * INT64_C(65536);
         int64_t ag = 0;
         d1 = (aa
-              + ab * INT64_C(65536)
+              + ab
               + ag
               + INT64_C(536870912)) >> 30;
     }

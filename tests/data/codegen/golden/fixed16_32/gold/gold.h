@@ -52,6 +52,7 @@ extern "C" {
 #define GOLD_ST_SAT_X     4u    /* sticky: a state store saturated      */
 #define GOLD_ST_SAT_DU    8u    /* sticky: u_app - u clipped (2 x FS)   */
 #define GOLD_ST_FAULT    16u    /* sticky: non-finite input (float)     */
+#define GOLD_ST_HOLD     32u    /* last update held the internal model  */
 
 typedef int32_t gold_sig;       /* y and u                              */
 

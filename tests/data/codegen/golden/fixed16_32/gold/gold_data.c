@@ -26,6 +26,14 @@ const struct gold_tables gold_tables = {
      {20480} /* x 2^-14: 1.25 */,
      {26624} /* x 2^-14: 1.625 */
     },
+    /* bs: y coefficients while the internal model is held */
+    {
+     {20480} /* x 2^-14: 1.25 */,
+     {20480} /* x 2^-14: 1.25 */,
+     {30720} /* x 2^-14: 1.875 */,
+     {0} /* x 2^-0: 0 */,
+     {0} /* x 2^-0: 0 */
+    },
     /* g: anti-windup coefficients (u_app - u) */
     {
      {-25600} /* x 2^-11: -12.5 */,

@@ -26,6 +26,7 @@ struct gold_tables {
     uint8_t bstart[GOLD_NBLK];       /* first state of each block     */
     int16_t a[GOLD_NX][2];          /* delta-form state coefficients */
     int16_t b[GOLD_NX][GOLD_NY];  /* y coefficients             */
+    int16_t bs[GOLD_NX][GOLD_NY]; /* y coefficients, model held */
     int16_t g[GOLD_NX][GOLD_NU];  /* anti-windup coefficients   */
     int16_t c[GOLD_NU][GOLD_NX];  /* output coefficients        */
     int16_t d[GOLD_NU][GOLD_NY];  /* direct feedthrough         */

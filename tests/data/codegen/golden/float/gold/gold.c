@@ -40,12 +40,13 @@ static int finite_(const gold_sig *v, int n)
 }
 
 static float row_(int i, float x0, float x1, const gold_sig *y,
-                     const float *du)
+                     const float *du, int hold)
 {
     float v = TB->a[i][0] * x0 + TB->a[i][1] * x1;
+    const float *b = hold ? TB->bs[i] : TB->b[i];
     int j;
     for (j = 0; j < GOLD_NY; j++)
-        v += TB->b[i][j] * y[j];
+        v += b[j] * y[j];
     for (j = 0; j < GOLD_NU; j++)
         v += TB->g[i][j] * du[j];
     return v;
@@ -93,35 +94,44 @@ void gold_update(gold_state *s, const gold_sig *y,
                      const gold_sig *u_applied)
 {
     float du[GOLD_NU], d0, d1;
-    int k, m;
+    int k, m, hold = 0;
     if (!finite_(y, GOLD_NY) || !finite_(u_applied, GOLD_NU)) {
         s->status |= GOLD_ST_FAULT;
         return;
     }
-    for (m = 0; m < GOLD_NU; m++)
+    for (m = 0; m < GOLD_NU; m++) {
         du[m] = sat_(u_applied[m] - s->ulin[m], (float)2, &s->status,
                      GOLD_ST_SAT_DU);
+        if (du[m] > (float)0.00390625 || du[m] < -(float)0.00390625)
+            hold = 1;          /* |du| > FS/256: saturated */
+    }
+    /* anti-windup: while the output saturates the internal model is held
+     * (its y input suspended: the table bs instead of b) */
+    if (hold)
+        s->status |= GOLD_ST_HOLD;
+    else
+        s->status &= ~GOLD_ST_HOLD;
     for (k = 0; k < GOLD_NBLK; k++) {
         int i = TB->bstart[k];
         switch (TB->bkind[k]) {
         case 0:
-            d0 = row_(i, s->x[i], (float)0, y, du);
+            d0 = row_(i, s->x[i], (float)0, y, du, hold);
             s->x[i] = sat_(s->x[i] + d0, (float)1, &s->status,
                            GOLD_ST_SAT_X);
             break;
         case 1:
-            d0 = row_(i, s->x[i], s->x[i + 1], y, du);
-            d1 = row_(i + 1, s->x[i], s->x[i + 1], y, du);
+            d0 = row_(i, s->x[i], s->x[i + 1], y, du, hold);
+            d1 = row_(i + 1, s->x[i], s->x[i + 1], y, du, hold);
             s->x[i] = sat_(s->x[i] + d0, (float)1, &s->status,
                            GOLD_ST_SAT_X);
             s->x[i + 1] = sat_(s->x[i + 1] + d1, (float)1, &s->status,
                                GOLD_ST_SAT_X);
             break;
         default:        /* magic circle: row 2 uses the new x1 */
-            d0 = row_(i, s->x[i], s->x[i + 1], y, du);
+            d0 = row_(i, s->x[i], s->x[i + 1], y, du, hold);
             s->x[i] = sat_(s->x[i] + d0, (float)1, &s->status,
                            GOLD_ST_SAT_X);
-            d1 = row_(i + 1, s->x[i], s->x[i + 1], y, du);
+            d1 = row_(i + 1, s->x[i], s->x[i + 1], y, du, hold);
             s->x[i + 1] = sat_(s->x[i + 1] + d1, (float)1, &s->status,
                                GOLD_ST_SAT_X);
             break;

@@ -26,6 +26,14 @@ const struct gold_tables gold_tables = {
      {1.25f},
      {1.62499344f}
     },
+    /* bs: y coefficients while the internal model is held */
+    {
+     {1.25f},
+     {1.25f},
+     {1.875f},
+     {0.0f},
+     {0.0f}
+    },
     /* g: anti-windup coefficients (u_app - u) */
     {
      {-12.5f},

@@ -20,6 +20,7 @@ struct gold_tables {
     uint8_t bstart[GOLD_NBLK];       /* first state of each block     */
     float a[GOLD_NX][2];          /* delta-form state coefficients */
     float b[GOLD_NX][GOLD_NY];  /* y coefficients             */
+    float bs[GOLD_NX][GOLD_NY]; /* y coefficients, model held */
     float g[GOLD_NX][GOLD_NU];  /* anti-windup coefficients   */
     float c[GOLD_NU][GOLD_NX];  /* output coefficients        */
     float d[GOLD_NU][GOLD_NY];  /* direct feedthrough         */
