@@ -100,6 +100,11 @@ int rd_factor_new(pz_ctx *c, const pz_sparse *A, rd_factor **Fout,
     F->cm.error_handler = NULL;
     F->cm.supernodal = CHOLMOD_SUPERNODAL;
     F->cm.quick_return_if_not_posdef = 1;
+    /* Ordering: CHOLMOD's default (AMD; METIS when AMD fills badly).
+     * Measured on the 1e5-DOF shell panel: METIS alone halves nnz(L)
+     * (11.6e6 against 22.5e6) and peak memory drops 362 -> 305 MB, but its
+     * ordering costs 0.5-1.5 s more than the solves save at k = 20; to
+     * revisit at 4e5 DOF and for block solves. */
     rd_wrap(A, &S);
     F->L = cholmod_l_analyze(&S, &F->cm);
     if (F->L != NULL && c->status == PZ_ERR_NOMEM && st0 != PZ_ERR_NOMEM) {
