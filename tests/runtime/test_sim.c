@@ -324,6 +324,71 @@ static void test_fault_saturation(void **state)
     assert_int_equal(L.safe_entries, 0);
 }
 
+/* The other excitations in closed loop (truth model): a chirp through the
+ * band and band-limited noise run, stay bounded and give finite metrics;
+ * with the shaker sampled 10 times per period (substeps 10) the f1-sine
+ * amplitude_ratio stays within 2 % of the one-step plant (the ZOH of the
+ * actuator is exact either way; only the shaker's sampling changes). */
+static void test_excitations_closed_loop(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    setup s;
+    rt_sim_log *log = NULL;
+    rt_metrics mt;
+    rt_plant *p10 = NULL;
+    double r1, r10;
+    int k;
+    setup_open(c, &s, "tests/data/synthetic/reduce/truth");
+    s.cfg.duration = 10.0;
+    s.cfg.control_on = 5.0;
+    for (k = 0; k < 2; k++) {
+        rt_excitation *e = &s.exc[0];
+        memset(e, 0, sizeof *e);
+        s.cfg.nexc = 1;
+        if (k == 0) {
+            e->kind = RT_EX_CHIRP;
+            e->amplitude = 1.0;
+            e->f0 = 5.0;
+            e->f1 = 40.0;
+            e->t0 = 0.0;
+            e->t1 = 10.0;
+        } else {
+            e->kind = RT_EX_NOISE;
+            e->amplitude = 1.0;
+            e->f_lo = 5.0;
+            e->f_hi = 50.0;
+            e->seed = 3;
+        }
+        assert_int_equal(rt_sim_run(c, &s.cfg, s.p, &s.ops, &log, NULL), PZ_OK);
+        assert_int_equal(rt_metrics_compute(c, log, &s.cfg, FB, &mt), PZ_OK);
+        print_message("%s: amplitude_ratio %.4g, u_rms %.3g V, u_peak %.3g V\n",
+                      k == 0 ? "chirp 5-40 Hz" : "noise 5-50 Hz",
+                      mt.amplitude_ratio, mt.u_rms, mt.u_peak);
+        assert_true(isfinite(mt.amplitude_ratio) && mt.amplitude_ratio > 0.0);
+        assert_true(mt.u_peak <= 200.0);
+        rt_metrics_free(c, &mt);
+        rt_sim_log_free(c, &log);
+    }
+    s.cfg.nexc = 0;
+    add_sine(&s, TONES[0], 1.0);
+    assert_int_equal(rt_sim_run(c, &s.cfg, s.p, &s.ops, &log, NULL), PZ_OK);
+    assert_int_equal(rt_metrics_compute(c, log, &s.cfg, FB, &mt), PZ_OK);
+    r1 = mt.amplitude_ratio;
+    rt_metrics_free(c, &mt);
+    rt_sim_log_free(c, &log);
+    assert_int_equal(rt_plant_new(c, s.m, 1e-3, 10, &p10), PZ_OK);
+    assert_int_equal(rt_sim_run(c, &s.cfg, p10, &s.ops, &log, NULL), PZ_OK);
+    assert_int_equal(rt_metrics_compute(c, log, &s.cfg, FB, &mt), PZ_OK);
+    r10 = mt.amplitude_ratio;
+    print_message("f1 sine: amplitude_ratio %.5g (1 step), %.5g (10 sub-steps)\n",
+                  r1, r10);
+    assert_close(r10, r1, 0.02, 0);
+    rt_metrics_free(c, &mt);
+    rt_sim_log_free(c, &log);
+    rt_plant_free(c, &p10);
+    setup_close(c, &s);
+}
+
 /* ---- allocation failures ------------------------------------------------- */
 
 /* Every allocation of model loading, discretization, the reference
@@ -399,6 +464,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_fault_overrun, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_fault_saturation,
+                                        pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_excitations_closed_loop,
                                         pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test(test_alloc_failures),
     };
