@@ -16,6 +16,5 @@ if(TARGET pz_codegen)
   endif()
   set(PZ_EXTRA_runtime_gen ${CMAKE_CURRENT_SOURCE_DIR}/support/rt_refctrl.c)
 endif()
-# paper: three design -> codegen -> sim pipelines (~9 s, longer under the
-# sanitizers)
-set(PZ_LABELS_runtime_paper long)
+# paper: three design -> codegen -> sim pipelines, ~4 s (~10 s under the
+# sanitizers): part of the normal suite
