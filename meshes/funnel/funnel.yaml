@@ -1,0 +1,96 @@
+# funnel.yaml: the default case -- the flared inlet of an MRI tomograph with
+# six actuator channels of four patches and six single-patch sensors
+# (meshes/funnel/README.md: geometry, materials, sources).
+name: funnel
+mesh: funnel.geo
+geometry:
+  r_narrow: 0.33        # bore end, 0.66 m across
+  r_wide: 0.55          # wide end, 1.1 m across
+  length: 0.40
+  flare: 0.0            # no lip at the wide end
+  flare_length: 0.05
+  pos1: 0.2             # the three meridional positions of the groups
+  pos2: 0.5
+  pos3: 0.8
+  angle_R: 0            # right side at +x, left side at -x
+  angle_L: 180
+  n_mounts: 4           # four bolts at the narrow rim, 45 deg off the sides
+  mount_pos: 0.0
+  mount_phase: 45
+  shaker_pos: 0.9
+  shaker_angle: 90
+  lc: 0.03
+  lc_patch: 0.0125
+materials:
+  gfrp:
+    type: isotropic
+    E: 20.0e9
+    nu: 0.3
+    rho: 1900
+    source: "glass-fibre/epoxy, quasi-isotropic woven laminate (README)"
+  sonox_p53:
+    type: piezo
+    s11E: 16.4e-12
+    s12E: -5.74e-12
+    d31: -171.0e-12
+    eps33T: 1.5052e-8   # 1700 eps0
+    rho: 7750
+    source: "Sonox P53 data sheet not at hand: PZT-5A class data of VALIDATION.md stand in"
+sections:
+  wall:
+    group: shell
+    layers: [{material: gfrp, thickness: 4.0e-3}]
+    top: {axis: [0, 0, 1], axis_point: [0, 0, 0], side: outward}
+patches:
+  A1R_1: {material: sonox_p53, thickness: 0.2e-3}
+  A1R_2: {material: sonox_p53, thickness: 0.2e-3}
+  A1R_3: {material: sonox_p53, thickness: 0.2e-3}
+  A1R_4: {material: sonox_p53, thickness: 0.2e-3}
+  A2R_1: {material: sonox_p53, thickness: 0.2e-3}
+  A2R_2: {material: sonox_p53, thickness: 0.2e-3}
+  A2R_3: {material: sonox_p53, thickness: 0.2e-3}
+  A2R_4: {material: sonox_p53, thickness: 0.2e-3}
+  A3R_1: {material: sonox_p53, thickness: 0.2e-3}
+  A3R_2: {material: sonox_p53, thickness: 0.2e-3}
+  A3R_3: {material: sonox_p53, thickness: 0.2e-3}
+  A3R_4: {material: sonox_p53, thickness: 0.2e-3}
+  A1L_1: {material: sonox_p53, thickness: 0.2e-3}
+  A1L_2: {material: sonox_p53, thickness: 0.2e-3}
+  A1L_3: {material: sonox_p53, thickness: 0.2e-3}
+  A1L_4: {material: sonox_p53, thickness: 0.2e-3}
+  A2L_1: {material: sonox_p53, thickness: 0.2e-3}
+  A2L_2: {material: sonox_p53, thickness: 0.2e-3}
+  A2L_3: {material: sonox_p53, thickness: 0.2e-3}
+  A2L_4: {material: sonox_p53, thickness: 0.2e-3}
+  A3L_1: {material: sonox_p53, thickness: 0.2e-3}
+  A3L_2: {material: sonox_p53, thickness: 0.2e-3}
+  A3L_3: {material: sonox_p53, thickness: 0.2e-3}
+  A3L_4: {material: sonox_p53, thickness: 0.2e-3}
+  S1R_1: {material: sonox_p53, thickness: 0.2e-3}
+  S2R_1: {material: sonox_p53, thickness: 0.2e-3}
+  S3R_1: {material: sonox_p53, thickness: 0.2e-3}
+  S1L_1: {material: sonox_p53, thickness: 0.2e-3}
+  S2L_1: {material: sonox_p53, thickness: 0.2e-3}
+  S3L_1: {material: sonox_p53, thickness: 0.2e-3}
+channels:
+  A1R: {role: actuator, patches: [A1R_1, A1R_2, A1R_3, A1R_4]}
+  A2R: {role: actuator, patches: [A2R_1, A2R_2, A2R_3, A2R_4]}
+  A3R: {role: actuator, patches: [A3R_1, A3R_2, A3R_3, A3R_4]}
+  A1L: {role: actuator, patches: [A1L_1, A1L_2, A1L_3, A1L_4]}
+  A2L: {role: actuator, patches: [A2L_1, A2L_2, A2L_3, A2L_4]}
+  A3L: {role: actuator, patches: [A3L_1, A3L_2, A3L_3, A3L_4]}
+  S1R: {role: sensor, patches: [S1R_1], output: voltage}
+  S2R: {role: sensor, patches: [S2R_1], output: voltage}
+  S3R: {role: sensor, patches: [S3R_1], output: voltage}
+  S1L: {role: sensor, patches: [S1L_1], output: voltage}
+  S2L: {role: sensor, patches: [S2L_1], output: voltage}
+  S3L: {role: sensor, patches: [S3L_1], output: voltage}
+supports:
+  bolts: {group: mounts, fix: [all]}
+shaker: {point: shaker, direction: [0, 1, 0]}
+measurements:
+  P1: {direction: [1, 0, 0]}
+  P2: {direction: [0, 1, 0]}
+  P3: {direction: [-1, 0, 0]}
+  P4: {direction: [0, -1, 0]}
+reduce: {modes: 3, participation_modes: 5, damping: 0.01, truth_fmax: 200}
