@@ -4,6 +4,9 @@
 # experiment overrides design.frequencies, design.sensors and
 # sim.excitation (see paper.sh).  Q = I and R = 10 as in the paper.
 name: synthetic
+# no mesh behind the synthetic model: fe and reduce are not run (paper.sh
+# copies tests/data/synthetic/reduce); the key is required by the case check
+mesh: none.msh
 design: {T: 1.0e-3, actuators: [A2R], sensors: [S2L],
          frequencies: [9.573, 23.333, 31.439], Q: identity, R: 10}
 codegen: {numeric: fixed, coef_bits: 32, state_bits: 32, prefix: ctrl}

@@ -393,6 +393,22 @@ static int rt_read_case(pz_ctx *c, const pz_case *cs, rt_job *job)
                         job->cfg.control_on, job->cfg.duration);
     }
     if ((st = rt_read_chain(c, cs, &job->cfg.chain)) != PZ_OK) return st;
+    {   /* without noise of at least half an LSB a quiet (well controlled)
+         * sensor reads one code for ever: stuck detection would trip on
+         * the simulation's own idealization */
+        const rt_chain *ch = &job->cfg.chain;
+        double lsb = ch->adc_bits > 0
+                         ? (ch->adc_max - ch->adc_min) / ldexp(1.0, ch->adc_bits)
+                         : 0.0;
+        if (job->cfg.stuck_samples > 0 && ch->noise_rms < 0.5 * lsb) {
+            PZ_WARN(c, "sim.stuck_samples = %ld ignored: "
+                    "hardware.adc.noise_rms = %g V is below half an ADC LSB "
+                    "(%g V), so a quiet sensor would read one code and look "
+                    "stuck; stuck detection is off for this run",
+                    job->cfg.stuck_samples, ch->noise_rms, 0.5 * lsb);
+            job->cfg.stuck_samples = 0;
+        }
+    }
     if ((st = rt_read_excitation(c, cs, job)) != PZ_OK) return st;
     return rt_read_faults(c, cs, job);
 }

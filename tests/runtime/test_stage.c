@@ -204,6 +204,24 @@ static void test_stage_run(void **state)
     pz_case_free(c, &cs);
     pz_ctx_clear(c);
 
+    /* an ideal ADC (no noise): stuck detection would trip on a quiet
+     * sensor, so the stage turns it off with a warning */
+    cs = load_case(c, casep, "hardware.adc.noise_rms=0");
+    st = pz_stage_execute(c, &rt_sim_stage, cs, out, 0, &ran);
+    assert_int_equal(st, PZ_WARNING);
+    assert_non_null(strstr(c->warnings, "stuck detection is off"));
+    assert_int_equal(pz_stage_open(c, out, "sim", &in), PZ_OK);
+    {
+        double se = -1;
+        assert_int_equal(pz_ynode_real(c, in->manifest,
+                                       pz_stage_in_data(in, "metrics.faults.safe_entries"),
+                                       "safe_entries", &se), PZ_OK);
+        assert_true(se == 0.0);
+    }
+    pz_stage_in_free(c, &in);
+    pz_case_free(c, &cs);
+    pz_ctx_clear(c);
+
     /* bad keys, each named */
     cs = load_case(c, casep, "sim.control_on=1");
     st = pz_stage_execute(c, &rt_sim_stage, cs, out, 0, &ran);
