@@ -1,7 +1,7 @@
 /* cl_harness.c: the generated controller (prefix ctrl, any numeric type)
  * in closed loop with a discrete plant, host only.
  *
- *   cl_harness PLANT.txt MODE SETTLE_S WINDOW_S SEED
+ *   cl_harness PLANT.txt MODE SETTLE_S WINDOW_S SEED [B0 B1 GAIN]
  * PLANT.txt (written by test_closedloop.c): "np nu ny nw", T, then Phi,
  * Gamma, Eps, C row by row, then the hardware numbers "y_fs u_fs gain
  * limit noise_rms adc_bits dac_bits w_max", then "ntones f1 f2 ...".
@@ -10,7 +10,9 @@
  * ADC's bits over +-y_fs; the controller's u goes to the DAC (quantized to
  * dac_bits over +-u_fs), the amplifier (gain, clamp at +-limit) drives the
  * plant, and the DAC value is what the update is told (u_applied).
- * Disturbance: w = (w_max / ntones) sum_t sin(2 pi f_t k T).
+ * Disturbance: w = (w_max / ntones) sum_t sin(2 pi f_t k T), times GAIN
+ * between B0 and B1 seconds (a burst, to drive the actuator into its
+ * limit; default none).
  * Output: after SETTLE_S seconds, over WINDOW_S seconds, the amplitude of
  * each tone in y1 (least-squares sine/cosine fit), the broadband residual
  * (RMS of y1 with the fitted tones removed), the largest |patch V| and the
@@ -63,6 +65,7 @@ int main(int argc, char **argv)
     int np, nu, ny, nw, i, j, t, nt, mode, abits, dbits;
     double T, yfs, ufs, gain, lim, noise, wmax, fr[16], settle, window;
     double x[MAXN], xn[MAXN], ac[16], as[16], umax = 0.0;
+    double b0 = -1.0, b1 = -1.0, bg = 1.0;
     double *ylog;
     long k, N, K0, M;
     static ctrl_state s;
@@ -76,6 +79,11 @@ int main(int argc, char **argv)
     settle = atof(argv[3]);
     window = atof(argv[4]);
     rs += (uint64_t)atol(argv[5]);
+    if (argc >= 9) {
+        b0 = atof(argv[6]);
+        b1 = atof(argv[7]);
+        bg = atof(argv[8]);
+    }
     if (!f || fscanf(f, "%d %d %d %d %lf", &np, &nu, &ny, &nw, &T) != 5
         || np > MAXN || nu != CTRL_NU || ny != CTRL_NY || nw > 8)
         return 2;
@@ -115,6 +123,8 @@ int main(int argc, char **argv)
         double w = 0.0;
         for (t = 0; t < nt; t++)
             w += wmax / nt * sin(2.0 * M_PI * fr[t] * (double)k * T);
+        if ((double)k * T >= b0 && (double)k * T < b1)
+            w *= bg;
         for (j = 0; j < ny; j++) {
             double v = noise * grand(), yv;
             for (i = 0; i < np; i++)

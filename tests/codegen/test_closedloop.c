@@ -64,16 +64,16 @@ static void write_plant(const cg_inputs *in, const cg_hw *hw, const char *path)
     fclose(f);
 }
 
-static void run_harness(const char *dir, const char *plant, int mode,
-                        result *res)
+static void run_harness_args(const char *dir, const char *plant, int mode,
+                             const char *extra, result *res)
 {
     char cmd[4096], line[256];
     FILE *p;
     int nt = 0;
     snprintf(cmd, sizeof cmd,
              "cd %s/ctrl && cc -std=c99 -O2 -I. -o harness %s ctrl.c "
-             "ctrl_data.c -lm && ./harness %s %d 10 10 1 > cl.txt", dir,
-             pz_test_src("tests/codegen/cl_harness.c"), plant, mode);
+             "ctrl_data.c -lm && ./harness %s %d %s > cl.txt", dir,
+             pz_test_src("tests/codegen/cl_harness.c"), plant, mode, extra);
     if (system(cmd) != 0) {
         print_error("failed: %s\n", cmd);
         fail();
@@ -93,6 +93,12 @@ static void run_harness(const char *dir, const char *plant, int mode,
     fclose(p);
     res->nt = nt;
     assert_true(nt >= 1);
+}
+
+static void run_harness(const char *dir, const char *plant, int mode,
+                        result *res)
+{
+    run_harness_args(dir, plant, mode, "10 10 1", res);
 }
 
 static void closed_loop(pz_ctx *c, int which)
@@ -191,6 +197,70 @@ static void test_closed_loop_order8_10k(void **state)
     closed_loop((pz_ctx *)*state, 3);
 }
 
+/* Anti-windup of the internal model: the amplifier limit lowered to 10 V
+ * (normal operation needs about 6.4 V), a 2 s burst of 3x the disturbance
+ * from t = 5 s (within the scaling bound: amplitude_max = 3 N here)
+ * saturates the actuator; over [10 s, 20 s] the tones must be rejected
+ * again.  The same controller with the hold disabled (bs = b) is
+ * run for comparison: the conditional integration must recover at least as
+ * well. */
+static void test_antiwindup(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    cg_inputs *in = cg_test_load(c, 0);
+    cg_real *r = NULL;
+    cg_scale *s = NULL;
+    cg_hw hw = cg_test_hw();
+    result ol, cl[2];
+    char plant[1100], dirs[2][1024];
+    int v, t;
+    cg_hw hwp;
+    hw.amp_limit = 10.0;
+    hw.w_max = 3.0;
+    hwp = hw;
+    hwp.w_max = 1.0;        /* the nominal disturbance of the harness */
+    assert_int_equal(cg_realize(c, &in->d, &r), PZ_OK);
+    assert_int_equal(cg_scale_compute(c, r, &in->p, &hw, &s), PZ_OK);
+    for (v = 0; v < 2; v++) {
+        cg_impl *im = NULL;
+        cg_emit_info info;
+        char name[64];
+        snprintf(name, sizeof name, "aw_%d", v);
+        snprintf(dirs[v], sizeof dirs[v], "%s", pz_test_tmpdir(name));
+        assert_int_equal(cg_impl_build(c, r, s, &in->p, &hw, CG_NUM_FIXED, 32,
+                                       32, &im), PZ_OK);
+        if (v == 1) {       /* hold disabled */
+            memcpy(im->bs, im->b, (size_t)im->nz * im->ny * sizeof(double));
+            memcpy(im->qs, im->qb, (size_t)im->nz * im->ny * sizeof(int64_t));
+            memcpy(im->fs, im->fb, (size_t)im->nz * sizeof(int));
+        }
+        memset(&info, 0, sizeof info);
+        info.prefix = "ctrl";
+        info.T = in->d.T;
+        info.nvec = 100;
+        assert_int_equal(cg_emit(c, im, r, s, &in->p, &hw, &info, dirs[v]), PZ_OK);
+        cg_impl_free(c, &im);
+    }
+    snprintf(plant, sizeof plant, "%s/plant.txt", dirs[0]);
+    write_plant(in, &hwp, plant);
+    run_harness_args(dirs[0], plant, 0, "10 10 1 5 7 3", &ol);
+    for (v = 0; v < 2; v++) {
+        run_harness_args(dirs[v], plant, 1, "10 10 1 5 7 3", &cl[v]);
+        print_message("burst, %s: after [10, 20] s attenuation", v ? "no hold"
+                      : "hold   ");
+        for (t = 0; t < ol.nt; t++)
+            print_message(" %6.1f", 20.0 * log10(cl[v].tone[t] / ol.tone[t]));
+        print_message(" dB, |u| <= %.3g V, status 0x%lx\n", cl[v].umax,
+                      cl[v].status);
+    }
+    assert_true(cl[0].status & CG_ST_SAT_U_ANY);     /* it did saturate */
+    for (t = 0; t < ol.nt; t++)
+        assert_true(cl[0].tone[t] <= 1.5 * cl[1].tone[t] + 1e-7);
+    cg_scale_free(c, &s);
+    cg_real_free(c, &r);
+    cg_inputs_free(c, &in);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -198,6 +268,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_closed_loop_10k, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_closed_loop_order8_1k, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_closed_loop_order8_10k, pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_antiwindup, pz_test_ctx_setup, pz_test_ctx_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
