@@ -169,6 +169,16 @@ const char *fz_scratch(void)
     return fz_dir;
 }
 
+int fz_write_try(const char *path, const void *buf, size_t len)
+{
+    FILE *f = fopen(path, "wb");
+    int bad;
+    if (f == NULL) return -1;
+    bad = len > 0 && fwrite(buf, 1, len, f) != len;
+    if (fclose(f) != 0) bad = 1;
+    return bad ? -1 : 0;
+}
+
 void fz_write(const char *path, const void *buf, size_t len)
 {
     FILE *f = fopen(path, "wb");

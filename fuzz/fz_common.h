@@ -74,6 +74,9 @@ const char *fz_scratch(void);
  * scratch folder is ours: a failure there is the harness's, not the
  * reader's). */
 void fz_write(const char *path, const void *buf, size_t len);
+/* The same, returning -1 instead of aborting when path cannot be created
+ * (a name the input uses both as a file and as a folder). */
+int fz_write_try(const char *path, const void *buf, size_t len);
 /* Remove everything below dir and dir itself (no symlinks followed). */
 void fz_rmtree(const char *dir);
 

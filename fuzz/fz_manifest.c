@@ -122,8 +122,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 mkdir(path, 0777);
             }
             snprintf(path, sizeof(path), "%s/%s", dir, rel);
-            fz_write(path, body,
-                     (size_t)((next ? next + 1 : end) - body));
+            /* a name used as a file and as a folder: keep the first */
+            (void)fz_write_try(path, body,
+                               (size_t)((next ? next + 1 : end) - body));
         }
         m = next;
     }

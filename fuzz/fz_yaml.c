@@ -75,15 +75,22 @@ static void fz_round_trip(pz_ctx *c, const pz_ydoc *doc)
                                   l1, strlen(e1));
     st = pz_yaml_load_string(c, "emitted.yaml", e1, l1, &doc2);
     if (st == PZ_ERR_NOMEM) goto done;
-    if (st != PZ_OK)
+    if (st != PZ_OK) {
         fz_fail("the emitted document does not parse: %s\n--- emitted:\n%s",
                 c->msg, e1);
+        goto done;                           /* a known bug (FZ_KNOWN) */
+    }
     st = pz_yaml_emit(c, doc2->root, &e2, &l2);
     if (st == PZ_ERR_NOMEM) goto done;
-    if (st != PZ_OK) fz_fail("re-emit failed: %s", c->msg);
-    if (l1 != l2 || memcmp(e1, e2, l1) != 0)
+    if (st != PZ_OK) {
+        fz_fail("re-emit failed: %s", c->msg);
+        goto done;
+    }
+    if (l1 != l2 || memcmp(e1, e2, l1) != 0) {
         fz_fail("emit is not a fixed point:\n--- first:\n%s\n--- second:\n%s",
                 e1, e2);
+        goto done;
+    }
     st = pz_yaml_canonical(c, doc->root, &k1, &m1);
     if (st == PZ_OK) st = pz_yaml_canonical(c, doc2->root, &k2, &m2);
     if (st == PZ_OK) {
@@ -92,7 +99,10 @@ static void fz_round_trip(pz_ctx *c, const pz_ydoc *doc)
     }
     if (st == PZ_OK) st = pz_yaml_canonical(c, dup, &k3, &m3);
     if (st == PZ_ERR_NOMEM) goto done;
-    if (st != PZ_OK) fz_fail("pz_yaml_canonical failed: %s", c->msg);
+    if (st != PZ_OK) {
+        fz_fail("pz_yaml_canonical failed: %s", c->msg);
+        goto done;
+    }
     if (m1 != m2 || memcmp(k1, k2, m1) != 0)
         fz_fail("canonical form changed by emit/parse:\n%s\n%s", k1, k2);
     if (m1 != m3 || memcmp(k1, k3, m1) != 0)
