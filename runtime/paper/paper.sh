@@ -13,11 +13,13 @@
 # and OUT/report.md: our metrics (fixed in issue 7: RMS over the 2 s
 # before switch-on vs [1, 3) s after it) beside the paper's numbers, with
 # the plots.  The metric is not tuned to fit; where the ordering differs
-# the report says so.  Exit status: 0, or that of the failing command.
+# the report says so.  An experiment whose stage fails is reported as not
+# run, with the stage's error; exit status 1 then (0 when all ran).
 set -eu
 PZ=${1:?usage: paper.sh PIEZOSHELL [CASE.yaml] [OUT]}
 CASE=${2:-}
 OUT=${3:-out/paper}
+case $PZ in /*) ;; *) PZ=$(pwd)/$PZ ;; esac
 HERE=$(cd "$(dirname "$0")" && pwd)
 SRC=$(cd "$HERE/../.." && pwd)
 F1=9.573; F2=23.333; F3=31.439
@@ -36,6 +38,18 @@ else
     cp -r "$SRC/tests/data/synthetic/reduce" "$OUT/base/reduce"
 fi
 
+# f1..f3: the model's first three eigenfrequencies (reduce's manifest
+# data.freq_hz; for the synthetic model the paper's 9.573, 23.333, 31.439)
+FREQS=$(awk '
+    /^  freq_hz:/ { if (index($0, "[")) { s = $0; sub(/.*\[/, "", s); sub(/\].*/, "", s);
+                                         gsub(/,/, " ", s); print s; exit }
+                    list = 1; next }
+    list && /^    - / { printf "%s ", $2; n++; if (n == 3) exit; next }
+    list { exit }' "$OUT/base/reduce/manifest.yaml")
+set -- $FREQS
+if [ $# -ge 3 ]; then F1=$1; F2=$2; F3=$3; fi
+echo "paper: f1 = $F1 Hz, f2 = $F2 Hz, f3 = $F3 Hz (reduce/manifest.yaml)"
+
 SINE1="[{sine: $F1, amplitude: 1.0}]"
 SINE3="[{sine: $F1, amplitude: 1.0}, {sine: $F2, amplitude: 1.0}, {sine: $F3, amplitude: 1.0}]"
 
@@ -47,10 +61,18 @@ run() {   # name frequencies sensor excitation
         [ -d "$OUT/base/$s" ] && cp -r "$OUT/base/$s" "$d/$s"
     done
     for s in design codegen sim; do
-        "$PZ" -q "$s" "$CASE" -o "$d" --set "design.frequencies=$2" \
-            --set "design.sensors=[$3]" --set "sim.excitation=$4"
+        if ! "$PZ" -q "$s" "$CASE" -o "$d" --set "design.frequencies=$2" \
+                --set "design.sensors=[$3]" --set "sim.excitation=$4" \
+                2> "$d/stderr.txt"; then
+            echo "$s: $(grep -m1 'error' "$d/stderr.txt" | sed 's/^piezoshell: error: //')" \
+                > "$d/FAILED"
+            echo "paper: $1 failed at $s (see $d/stderr.txt)" >&2
+            FAILED=1
+            return 0
+        fi
     done
 }
+FAILED=0
 
 run e1 "[$F1]" S2L "$SINE1"
 run e2 "[$F1]" S2L "$SINE3"
@@ -80,6 +102,10 @@ R="$OUT/report.md"
     echo "|---|---|---|---|---|---|---|---|---|---|"
     for e in e1 e2 e3 e4; do
         m="$OUT/$e/sim/metrics.yaml"
+        if [ -f "$OUT/$e/FAILED" ]; then
+            echo "| $e | | | | not run: $(cat "$OUT/$e/FAILED" | tr '|' '/') | | | | | |"
+            continue
+        fi
         case $e in
             e1) ex="f1"; tones="f1"; pair="A2R-S2L"; paper="Fig. 5: visibly reduced" ;;
             e2) ex="f1+f2+f3"; tones="f1"; pair="A2R-S2L"; paper="Fig. 6: worse than Fig. 7" ;;
@@ -94,11 +120,14 @@ R="$OUT/report.md"
              "$(val "$m" spectral_radius | awk '{printf "%.6f", $1}') | $paper |"
     done
     echo
+    echo "## Comparisons"
+    echo
+    if [ -f "$OUT/e2/FAILED" ] || [ -f "$OUT/e3/FAILED" ] || [ -f "$OUT/e4/FAILED" ]; then
+        echo "- Not made: an experiment did not run (the table says where it stopped)."
+    else
     r2=$(val "$OUT/e2/sim/metrics.yaml" measurement_ratio)
     r3=$(val "$OUT/e3/sim/metrics.yaml" measurement_ratio)
     r4=$(val "$OUT/e4/sim/metrics.yaml" measurement_ratio)
-    echo "## Comparisons"
-    echo
     if awk -v a="$r3" -v b="$r2" 'BEGIN { exit !(a < b) }'; then
         echo "- Three sines: the f1-f3 design (e3, $(pct "$r3") at the measurement points)"
         echo "  beats the f1 design (e2, $(pct "$r2")), as in the paper."
@@ -113,6 +142,7 @@ R="$OUT/report.md"
     else
         echo "- Pairs: A2R-S2L (e3, $(pct "$r3")) does NOT beat A2R-S1R (e4, $(pct "$r4"))"
         echo "  at the measurement points: the paper's ordering does not hold here."
+    fi
     fi
     echo "- The feedback-sensor ratios of e3 and e4 are at different sensors and are"
     echo "  not comparable with each other; the measurement points decide."
@@ -143,8 +173,10 @@ R="$OUT/report.md"
     echo "## Plots"
     echo
     for e in e1 e2 e3 e4; do
+        [ -f "$OUT/$e/FAILED" ] && continue
         echo "- $e: [sensor]($e/sim/sensor.png), [control]($e/sim/control.png),"
         echo "  [measurement points]($e/sim/measurements.png), [spectra]($e/sim/spectrum.png)"
     done
 } > "$R"
 echo "paper: $R"
+exit "$FAILED"
