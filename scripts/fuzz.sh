@@ -107,7 +107,10 @@ for t in $targets; do
     asan=$ASAN_OPTIONS
     alloc=()
     case $known in *"allocates what the file claims"*)
-        alloc=(-malloc_limit_mb=65536); asan=$asan:allocator_may_return_null=1;; esac
+        # ASan, not libFuzzer, bounds one allocation (512 MB: NULL, then
+        # the harness sees out-of-memory, a tolerated breach)
+        alloc=(-malloc_limit_mb=65536)
+        asan=$asan:allocator_may_return_null=1:max_allocation_size_mb=512;; esac
     start=$(date +%s)
     result=ok
     if ! FZ_KNOWN=${FZ_KNOWN:-$known} ASAN_OPTIONS=$asan "$exe" \
