@@ -26,12 +26,15 @@ static inline cg_hw cg_test_hw(void)
 
 /* Load a design: 0 the synthetic design at 1 kHz (tests/data/synthetic),
  * 1 at 10 kHz (tests/data/codegen/synthetic_10k, made by make_design.py),
- * 2 and 3 the order-8 (one tone) designs at 1 and 10 kHz. */
-static const char *const CG_TEST_DESIGNS[4] = {
+ * 2 and 3 the order-8 (one tone) designs at 1 and 10 kHz, 4 a two-sensor,
+ * two-actuator design (order 18) for the MIMO code paths. */
+static const char *const CG_TEST_DESIGNS[5] = {
     "tests/data/synthetic/design", "tests/data/codegen/synthetic_10k",
-    "tests/data/codegen/order8_1k", "tests/data/codegen/order8_10k"};
-static const char *const CG_TEST_NAMES[4] = {
-    "order 12, 1 kHz", "order 12, 10 kHz", "order 8, 1 kHz", "order 8, 10 kHz"};
+    "tests/data/codegen/order8_1k", "tests/data/codegen/order8_10k",
+    "tests/data/codegen/mimo_1k"};
+static const char *const CG_TEST_NAMES[5] = {
+    "order 12, 1 kHz", "order 12, 10 kHz", "order 8, 1 kHz", "order 8, 10 kHz",
+    "2x2, order 18, 1 kHz"};
 
 static inline cg_inputs *cg_test_load(pz_ctx *c, int which)
 {

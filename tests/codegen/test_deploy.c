@@ -3,7 +3,7 @@
  * harness (runtime/targets/cortexm: vector table, FPU enable, newlib
  * rdimon semihosting) and runs its test vectors under qemu-system-arm:
  * Cortex-M4F (mps2-an386) for fixed 32/32, fixed 16/32 and float, and
- * Cortex-M3 (mps2-an385) for fixed 32/32 and 16/32.  Fixed point must be
+ * Cortex-M3 (mps2-an385) for fixed 32/32 and 16/32; and the 2x2 design.  Fixed point must be
  * bit-exact with the host-made vectors (the same vectors the host build and
  * the independent Python model match, test_fixed.c), float within 1e-5 of
  * the RMS of u.  Skipped (77) when the cross tools or qemu are missing. */
@@ -17,7 +17,7 @@ static int have_tools(void)
            && system("qemu-system-arm --version > /dev/null 2>&1") == 0;
 }
 
-static void deploy(pz_ctx *c, int tenk, int numeric, int cb, int sb,
+static void deploy(pz_ctx *c, int tenk /* design index */, int numeric, int cb, int sb,
                    const char *targets)
 {
     cg_inputs *in = cg_test_load(c, tenk);
@@ -74,6 +74,11 @@ static void test_fixed_16_32_10k(void **state)
     deploy((pz_ctx *)*state, 1, CG_NUM_FIXED, 16, 32, "m4f m3");
 }
 
+static void test_mimo_fixed(void **state)
+{
+    deploy((pz_ctx *)*state, 4, CG_NUM_FIXED, 32, 32, "m4f m3");
+}
+
 static void test_float(void **state)
 {
     deploy((pz_ctx *)*state, 0, CG_NUM_FLOAT, 0, 0, "m4f");
@@ -85,6 +90,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_fixed_32_32, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_fixed_16_32, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_fixed_16_32_10k, pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_mimo_fixed, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_float, pz_test_ctx_setup, pz_test_ctx_teardown),
     };
     if (!have_tools()) {

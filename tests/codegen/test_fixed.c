@@ -21,7 +21,7 @@ static int have_python(void)
 
 static void fixed_variant(pz_ctx *c, int tenk, int cb, int sb, int force)
 {
-    cg_inputs *in = cg_test_load(c, tenk);
+    cg_inputs *in = cg_test_load(c, tenk);   /* tenk: design index */
     cg_real *r = NULL;
     cg_scale *s = NULL;
     cg_impl *im = NULL;
@@ -74,7 +74,7 @@ static void fixed_variant(pz_ctx *c, int tenk, int cb, int sb, int force)
         assert_int_equal(cg_emu_update_q(e, y, ua), PZ_OK);
     }
     print_message("%s %d/%d: largest partial sum 2^%.2f (bound 2^%.2f), "
-                  "status 0x%x after the stress\n", tenk ? "10k" : "1k", cb, sb,
+                  "status 0x%x after the stress\n", CG_TEST_NAMES[tenk], cb, sb,
                   log2(e->max_partial), log2(im->acc_bound), e->status);
     assert_true(e->max_partial <= im->acc_bound);
     cg_emu_free(c, &e);
@@ -89,6 +89,8 @@ static void test_1k_16_32(void **state) { fixed_variant((pz_ctx *)*state, 0, 16,
 static void test_10k_32_32(void **state) { fixed_variant((pz_ctx *)*state, 1, 32, 32, 0); }
 static void test_10k_16_32(void **state) { fixed_variant((pz_ctx *)*state, 1, 16, 32, 0); }
 static void test_10k_16_16(void **state) { fixed_variant((pz_ctx *)*state, 1, 16, 16, 1); }
+static void test_mimo_32_32(void **state) { fixed_variant((pz_ctx *)*state, 4, 32, 32, 0); }
+static void test_mimo_16_32(void **state) { fixed_variant((pz_ctx *)*state, 4, 16, 32, 0); }
 
 int main(void)
 {
@@ -98,6 +100,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_10k_32_32, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_10k_16_32, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_10k_16_16, pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_mimo_32_32, pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_mimo_16_32, pz_test_ctx_setup, pz_test_ctx_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

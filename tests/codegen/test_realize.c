@@ -20,7 +20,7 @@ static void check_synthetic(pz_ctx *c, int tenk)
     assert_int_equal(cg_realize(c, &in->d, &r), PZ_OK);
     assert_int_equal(cg_real_check(c, &in->d, r, 400, &err), PZ_OK);
     print_message("%s: equivalence error %.3g, off-block %.3g, cond(P) %.3g,"
-                  " %d blocks\n", tenk ? "10 kHz" : "1 kHz", err, r->offblock,
+                  " %d blocks\n", CG_TEST_NAMES[tenk], err, r->offblock,
                   r->cond_P, r->nblk);
     assert_true(err < 1e-10);
     for (k = 0; k < r->nblk; k++) {
@@ -36,9 +36,10 @@ static void check_synthetic(pz_ctx *c, int tenk)
                      1.0, 1e-15, 0);
         nres++;
     }
-    assert_int_equal(nres, 3);
+    assert_int_equal(nres, in->d.ntones);
     for (i = in->d.n_est; i < r->nz; i++)
-        assert_true(PZ_AT(r->G, i, 0) == 0.0);
+        for (k = 0; k < r->nu; k++)
+            assert_true(PZ_AT(r->G, i, k) == 0.0);
     /* unstable compensator modes come first */
     for (k = 1; k < r->nblk; k++)
         assert_true(!(r->bunstable[k] && !r->bunstable[k - 1]));
@@ -54,6 +55,11 @@ static void test_synthetic_1k(void **state)
 static void test_synthetic_10k(void **state)
 {
     check_synthetic((pz_ctx *)*state, 1);
+}
+
+static void test_mimo(void **state)
+{
+    check_synthetic((pz_ctx *)*state, 4);
 }
 
 /* A constructed controller: estimator block V diag(blocks) V^-1 with an
@@ -226,6 +232,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_synthetic_1k, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_synthetic_10k, pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_mimo, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_constructed, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_refusals, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_alloc_failures, pz_test_ctx_setup, pz_test_ctx_teardown),
