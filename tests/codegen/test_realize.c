@@ -227,6 +227,64 @@ static void test_alloc_failures(void **state)
     cg_inputs_free(c, &in);
 }
 
+/* The whole chain after the realization: scale, fixed-point build (with
+ * its closed-loop checks), emission; each allocation failure is reported
+ * and leaks nothing. */
+typedef struct chain_data {
+    cg_inputs *in;
+    cg_real *r;
+    const char *dir;
+} chain_data;
+
+static int chain_once(pz_ctx *c, void *data)
+{
+    chain_data *d = (chain_data *)data;
+    cg_scale *s = NULL;
+    cg_impl *im = NULL;
+    cg_hw hw = cg_test_hw();
+    cg_emit_info info;
+    int st = cg_scale_compute(c, d->r, &d->in->p, &hw, &s);
+    if (!st)
+        st = cg_impl_build(c, d->r, s, &d->in->p, &hw, CG_NUM_FIXED, 16, 32, &im);
+    if (!st) {
+        memset(&info, 0, sizeof info);
+        info.prefix = "ctrl";
+        info.T = d->in->d.T;
+        info.nvec = 20;
+        st = cg_emit(c, im, d->r, s, &d->in->p, &hw, &info, d->dir);
+    }
+    cg_impl_free(c, &im);
+    cg_scale_free(c, &s);
+    return st;
+}
+
+static int inputs_once(pz_ctx *c, void *data)
+{
+    char dd[1024], rd[1024];
+    cg_inputs *in = NULL;
+    int st;
+    (void)data;
+    snprintf(dd, sizeof dd, "%s", pz_test_src("tests/data/synthetic/design"));
+    snprintf(rd, sizeof rd, "%s", pz_test_src("tests/data/synthetic/reduce"));
+    st = cg_inputs_load(c, dd, rd, &in);
+    cg_inputs_free(c, &in);
+    return st;
+}
+
+static void test_alloc_failures_chain(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    chain_data d;
+    d.in = cg_test_load(c, 2);          /* order 8: fewer allocations */
+    d.r = NULL;
+    d.dir = pz_test_tmpdir("alloc_chain");
+    assert_int_equal(cg_realize(c, &d.in->d, &d.r), PZ_OK);
+    assert_true(pz_test_alloc_loop(chain_once, &d) > 0);
+    assert_true(pz_test_alloc_loop(inputs_once, NULL) > 0);
+    cg_real_free(c, &d.r);
+    cg_inputs_free(c, &d.in);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -236,6 +294,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_constructed, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_refusals, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_alloc_failures, pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_alloc_failures_chain, pz_test_ctx_setup, pz_test_ctx_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
