@@ -153,6 +153,17 @@ done:
 
 int rd_factor_solve(rd_factor *F, const double *b, double *x, int nrhs)
 {
+    return rd_factor_solve_sys(F, RD_SOLVE_A, b, x, nrhs);
+}
+
+const int64_t *rd_factor_perm(const rd_factor *F)
+{
+    return (const int64_t *)F->L->Perm;
+}
+
+int rd_factor_solve_sys(rd_factor *F, int sys, const double *b, double *x,
+                        int nrhs)
+{
     cholmod_dense B;
     size_t nn = (size_t)F->n * (size_t)nrhs;
     int st = rd_factor_reserve(F, nrhs);
@@ -167,8 +178,9 @@ int rd_factor_solve(rd_factor *F, const double *b, double *x, int nrhs)
     B.xtype = CHOLMOD_REAL;
     B.dtype = CHOLMOD_DOUBLE;
     pz_suitesparse_install(F->c);
-    if (!cholmod_l_solve2(CHOLMOD_A, F->L, &B, NULL, &F->X, NULL, &F->Y,
-                          &F->E, &F->cm))
+    if (!cholmod_l_solve2(sys == RD_SOLVE_L ? CHOLMOD_L
+                          : sys == RD_SOLVE_LT ? CHOLMOD_Lt : CHOLMOD_A,
+                          F->L, &B, NULL, &F->X, NULL, &F->Y, &F->E, &F->cm))
         return rd_cm_status(F->c, &F->cm, "cholmod_l_solve2");
     memcpy(x, F->X->x, nn * sizeof *x);
     return PZ_OK;

@@ -54,6 +54,15 @@ int rd_factor_new(pz_ctx *c, const pz_sparse *A, rd_factor **F,
 /* x = A^{-1} b for nrhs right-hand sides (n x nrhs, column-major); x and b
  * may not overlap.  PZ_ERR_NOMEM. */
 int rd_factor_solve(rd_factor *F, const double *b, double *x, int nrhs);
+/* The half solves, with A(p, p) = L L' (p = rd_factor_perm):
+ * RD_SOLVE_L: x = L^{-1} b, RD_SOLVE_LT: x = L^{-T} b, both in the permuted
+ * order (no permutation applied); RD_SOLVE_A: x = A^{-1} b. */
+enum { RD_SOLVE_A = 0, RD_SOLVE_L = 1, RD_SOLVE_LT = 2 };
+int rd_factor_solve_sys(rd_factor *F, int sys, const double *b, double *x,
+                        int nrhs);
+/* The fill-reducing permutation p (n entries: row k of L L' is row p[k] of
+ * A), or NULL for the natural order. */
+const int64_t *rd_factor_perm(const rd_factor *F);
 /* Nonzeros of L (for memory reports), and the order of A. */
 double rd_factor_nnz(const rd_factor *F);
 int64_t rd_factor_n(const rd_factor *F);
