@@ -730,6 +730,8 @@ static int rt_write_metrics(pz_ctx *c, pz_stage_writer *w,
     S(pz_ymap_set_int(c, r, "faults.safe_entries", L->safe_entries));
     S(pz_ymap_set_int(c, r, "faults.safe_ticks", L->safe_ticks));
     S(pz_ymap_set_real(c, r, "spectral_radius", rho));
+    S(pz_ymap_set_at(c, r, "closed_loop_stable",
+                     pz_ynode_new_plain(c, rho < 1.0 ? "true" : "false")));
     S(pz_yaml_emit(c, r, &text, &len));
     if (st == PZ_OK && (path = pz_stage_path(c, w, "metrics.yaml")) == NULL)
         st = PZ_ERR_NOMEM;
