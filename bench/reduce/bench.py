@@ -224,7 +224,7 @@ def write_md(path, rows):
              f"{os.environ.get('OPENBLAS_NUM_THREADS', '2')}. "
              "Written by bench/reduce/bench.py (same K, M, sigma, run after "
              "run). Ours: `rd_modes_compute` (CHOLMOD supernodal LL' of "
-             "K - sigma M, Spectra SymGEigsShiftSolver, one inverse-iteration "
+             "K - sigma M, Spectra SymEigsSolver on L^-1 P M P' L^-T, one inverse-iteration "
              "polish, Rayleigh-Ritz, the MUMPS inertia count and all checks); "
              "'eig' is factorization + Lanczos only, 'inertia' the MUMPS count "
              "that proves no mode is missed. scipy: `eigsh(K, k, M, sigma, "

@@ -92,10 +92,11 @@ typedef struct rd_lanczos_in {
 } rd_lanczos_in;
 
 /* The nev eigenvalues of K phi = lambda M phi nearest sigma (largest
- * 1/(lambda - sigma)) with K - sigma M = F, by Spectra's
- * SymGEigsShiftSolver in shift-invert mode with the M inner product; with
- * defl the operator is (K - sigma M)^{-1} M (I - defl defl' M), so the
- * deflated vectors' eigenvalues are mapped to 0 and not found again.
+ * theta = 1/(lambda - sigma)) with K - sigma M = F = P' L L' P, by
+ * Spectra's SymEigsSolver on C = L^{-1} P M P' L^{-T} (phi = P' L^{-T} y);
+ * with defl the operator is (I - Q Q') C (I - Q Q'), Q = orth(L^{-1} P M
+ * defl), so the deflated vectors' eigenvalues are mapped to 0 and not found
+ * again.
  * lambda (nev) ascending, *V a new n x nconv matrix (M-orthonormal up to
  * rounding), *nconv converged pairs (<= nev), *nops operator applications,
  * *t_solve the seconds spent in them (the rest is Spectra's own work).

@@ -6,7 +6,8 @@
  * f < fmax) or by an explicit list of mode numbers (1-based positions in the
  * ascending spectrum), and then
  *   1. factors K - sigma M = L L' (sigma < 0, CHOLMOD supernodal);
- *   2. runs Spectra's SymGEigsShiftSolver (shift-invert, M inner product);
+ *   2. runs shift-invert Lanczos (Spectra's SymEigsSolver on the standard
+ *      form L^{-1} P M P' L^{-T} of (K - sigma M)^{-1} M, lanczos.cpp);
  *   3. counts the eigenvalues below the band edge (or just above the highest
  *      mode wanted) from the inertia of K - s M (sequential MUMPS LDL') and,
  *      when Lanczos found fewer, runs Lanczos again with the found vectors
