@@ -97,8 +97,9 @@ typedef struct rd_lanczos_in {
  * with defl the operator is (I - Q Q') C (I - Q Q'), Q = orth(L^{-1} P M
  * defl), so the deflated vectors' eigenvalues are mapped to 0 and not found
  * again.
- * lambda (nev) ascending, *V a new n x nconv matrix (M-orthonormal up to
- * rounding), *nconv converged pairs (<= nev), *nops operator applications,
+ * lambda (nev) ascending, *V a new n x nconv matrix (orthonormal in
+ * K - sigma M, phi' (K - sigma M) phi = 1; the caller's Rayleigh-Ritz
+ * normalizes in M), *nconv converged pairs (<= nev), *nops operator applications,
  * *t_solve the seconds spent in them (the rest is Spectra's own work).
  * Spectra's exceptions are caught here: PZ_ERR_NOMEM for std::bad_alloc,
  * PZ_ERR_INTERNAL otherwise; a solve failure keeps its status. */
