@@ -76,6 +76,14 @@ static void trip_free(pz_ctx *c, trip *t)
     memset(t, 0, sizeof(*t));
 }
 
+/* CHOLMOD may survive a failed allocation (a shrinking realloc, a fallback
+ * ordering); the context has recorded it, and so do we: an allocation
+ * that failed is reported, whatever CHOLMOD made of it. */
+static int cm_nomem(const pz_ctx *c, int st)
+{
+    return st == PZ_OK && c->status == PZ_ERR_NOMEM ? PZ_ERR_NOMEM : st;
+}
+
 static void cm_start(pz_ctx *c, cholmod_common *cm)
 {
     pz_suitesparse_install(c);
@@ -127,7 +135,7 @@ static int trip_compress(pz_ctx *c, const trip *t, int m, int n,
 done:
     cholmod_l_free_sparse(&S, &cm);
     cholmod_l_finish(&cm);
-    return st;
+    return cm_nomem(c, st);
 }
 
 /* A cholmod_sparse header viewing a pz_sparse (no copy). */
@@ -710,6 +718,7 @@ int fe_assemble(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
         }
         cholmod_l_free_sparse(&D, &cm);
         cholmod_l_finish(&cm);
+        st = cm_nomem(c, st);
         if (st) goto done;
     }
     *out = S;
@@ -842,7 +851,7 @@ done:
     cholmod_l_free_dense(&X, &cm);
     cholmod_l_free_factor(&L, &cm);
     cholmod_l_finish(&cm);
-    return st;
+    return cm_nomem(c, st);
 }
 
 int fe_system_check_supported(pz_ctx *c, const fe_system *sys)

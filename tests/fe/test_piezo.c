@@ -394,6 +394,50 @@ static void test_patch_errors(void **state)
     beam_free(c, &B);
 }
 
+/* Allocation failures in the assembly and the static solve (CHOLMOD
+ * routed through the context): every failing run returns an error and
+ * leaks nothing. */
+typedef struct alloc_data {
+    beam *B;
+} alloc_data;
+
+static int assemble_and_solve(pz_ctx *c, void *data)
+{
+    beam *B = ((alloc_data *)data)->B;
+    fe_system *S = NULL;
+    double *f = NULL, *u = NULL;
+    int st = fe_assemble(c, B->m, &B->md, &S);
+    if (st) return st;
+    f = (double *)pz_calloc(c, (size_t)S->n, sizeof(double));
+    u = (double *)pz_calloc(c, (size_t)S->n, sizeof(double));
+    if (f == NULL || u == NULL) st = PZ_ERR_NOMEM;
+    if (!st) st = fe_load_patch_voltage(c, S, 0, 10.0, f);
+    if (!st) st = fe_static_solve(c, S, f, u);
+    pz_free(c, f);
+    pz_free(c, u);
+    fe_system_free(c, &S);
+    return st;
+}
+
+static void test_alloc_failures(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    beam B;
+    fe_material p;
+    alloc_data d;
+    pzt5a(c, 0.0, &p);
+    beam_build(c, &B, 3, FE_OUT_VOLTAGE, 70e9, 1e-3, &p, 0.5e-3);
+    B.md.nchannel = 1;
+    B.md.channel = &B.ch[1];            /* the voltage sensor */
+    B.md.rayleigh = 1;
+    B.md.alpha = 1.0;
+    B.md.beta = 1e-5;
+    d.B = &B;
+    assert_true(pz_test_alloc_loop(assemble_and_solve, &d) > 20);
+    pz_suitesparse_install(c);
+    beam_free(c, &B);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -411,6 +455,9 @@ int main(void)
                                         pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_patch_errors, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_alloc_failures,
+                                        pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
