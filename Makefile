@@ -53,9 +53,12 @@ deploy: build
 	@if [ -f runtime/targets/cortexm/Makefile ]; then $(MAKE) -C runtime/targets/cortexm BUILD=$(abspath $(BUILD)); \
 	else echo "make deploy: the Cortex-M harness is not built yet (issue 6)"; exit 2; fi
 
+# The paper's experiments (issue 7): design -> codegen -> sim four times on
+# the model of CASE (PAPER_CASE= empty runs them on the synthetic stand-in).
+PAPER_CASE ?= $(CASE)
 paper: build
-	@if [ -x scripts/paper.sh ]; then scripts/paper.sh $(PZ); \
-	else echo "make paper: the paper's experiments are not built yet (issues 5 and 7)"; exit 2; fi
+	runtime/paper/paper.sh $(PZ) $(PAPER_CASE) out/paper
+	@echo "make paper: report in out/paper/report.md"
 
 bench: build
 	@if [ -x scripts/bench.sh ]; then scripts/bench.sh $(PZ); \
