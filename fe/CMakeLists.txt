@@ -16,3 +16,8 @@ target_link_libraries(pz_fe
 # the command links fe_stage and the static command (cli/stages.c)
 set_target_properties(pz_fe PROPERTIES PZ_PROVIDES_STAGE TRUE
                       PZ_PROVIDES_COMMANDS FE_STATIC)
+
+# bench/fe: assembly benchmark (make bench), not a test
+add_executable(bench_fe ${CMAKE_SOURCE_DIR}/bench/fe/bench_fe.c)
+target_link_libraries(bench_fe PRIVATE pz_fe pz_warnings m)
+target_compile_definitions(bench_fe PRIVATE _GNU_SOURCE)

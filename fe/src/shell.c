@@ -223,17 +223,28 @@ static void add_point(kern *k, double Bg[8][NDMAX], const double bd[NDMAX],
 {
     int i, j, a, b, nd = k->nd;
     double CB[8][NDMAX];
-    for (a = 0; a < 8; a++)
-        for (j = 0; j < nd; j++) {
+    int nzr[NDMAX][8], nnz[NDMAX];
+    /* Bg is sparse (each DOF enters at most four of the eight strains):
+     * list the nonzero rows of each column, then
+     * CB = Cg Bg and K += w (Bg' CB + gd bd bd'), upper triangle mirrored */
+    for (j = 0; j < nd; j++) {
+        nnz[j] = 0;
+        for (a = 0; a < 8; a++)
+            if (Bg[a][j] != 0.0) nzr[j][nnz[j]++] = a;
+        for (a = 0; a < 8; a++) {
             double s = 0;
-            for (b = 0; b < 8; b++) s += k->Cg[a][b] * Bg[b][j];
+            for (b = 0; b < nnz[j]; b++)
+                s += k->Cg[a][nzr[j][b]] * Bg[nzr[j][b]][j];
             CB[a][j] = s;
         }
+    }
     for (i = 0; i < nd; i++)
-        for (j = 0; j < nd; j++) {
+        for (j = i; j < nd; j++) {
             double s = 0;
-            for (a = 0; a < 8; a++) s += Bg[a][i] * CB[a][j];
-            k->K[i][j] += w * (s + gd * bd[i] * bd[j]);
+            for (a = 0; a < nnz[i]; a++) s += Bg[nzr[i][a]][i] * CB[nzr[i][a]][j];
+            s = w * (s + gd * bd[i] * bd[j]);
+            k->K[i][j] += s;
+            if (j != i) k->K[j][i] += s;
         }
     /* consistent mass with rotary inertia */
     for (i = 0; i < k->nv; i++)
