@@ -394,6 +394,44 @@ static void test_patch_errors(void **state)
     beam_free(c, &B);
 }
 
+/* Orientation from the case, not the node order: reversing the node order
+ * of every other element of a laminated, patched beam changes neither K,
+ * M nor Bu (issue 3, "Orientation"). */
+static void test_node_order_irrelevant(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    beam A, B;
+    fe_material p;
+    int e, k;
+    pzt5a(c, -5.74e-12, &p);
+    beam_build(c, &A, 6, FE_OUT_VOLTAGE, 70e9, 1e-3, &p, 0.5e-3);
+    beam_build(c, &B, 6, FE_OUT_VOLTAGE, 70e9, 1e-3, &p, 0.5e-3);
+    A.chp[0][0] = B.chp[0][0] = 1;   /* actuator: the bottom patch only */
+    A.ch[0].npatch = B.ch[0].npatch = 1;
+    for (e = 0; e < B.m->nelem; e += 2) {      /* flip every other quad */
+        int *q = B.m->enode + B.m->eptr[e];
+        int t;
+        if (B.m->etype[e] != FE_QUAD4) continue;
+        t = q[1]; q[1] = q[3]; q[3] = t;
+    }
+    beam_assemble(c, &A, 0, 2);
+    beam_assemble(c, &B, 0, 2);
+    assert_int_equal(A.S->K->p[A.S->n], B.S->K->p[B.S->n]);
+    for (k = 0; k < A.S->K->p[A.S->n]; k++) {
+        assert_int_equal(A.S->K->i[k], B.S->K->i[k]);
+        assert_close(B.S->K->x[k], A.S->K->x[k], 1e-9, 1e-6);
+    }
+    assert_int_equal(A.S->M->p[A.S->n], B.S->M->p[B.S->n]);
+    for (k = 0; k < A.S->M->p[A.S->n]; k++)
+        assert_close(B.S->M->x[k], A.S->M->x[k], 1e-9, 1e-15);
+    for (k = 0; k < A.S->Bu->p[1]; k++)
+        assert_close(B.S->Bu->x[k], A.S->Bu->x[k], 1e-9, 1e-12);
+    for (k = 0; k < A.S->Cy->p[A.S->n]; k++)
+        assert_close(B.S->Cy->x[k], A.S->Cy->x[k], 1e-9, 1e-6);
+    beam_free(c, &A);
+    beam_free(c, &B);
+}
+
 /* Allocation failures in the assembly and the static solve (CHOLMOD
  * routed through the context): every failing run returns an error and
  * leaks nothing. */
@@ -455,6 +493,9 @@ int main(void)
                                         pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_patch_errors, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_node_order_irrelevant,
+                                        pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_alloc_failures,
                                         pz_test_ctx_setup,
