@@ -55,19 +55,6 @@ static int trip_add(pz_ctx *c, trip *t, int64_t i, int64_t j, double x)
     return PZ_OK;
 }
 
-static int trip_reserve(pz_ctx *c, trip *t, int64_t cap)
-{
-    if (cap <= t->cap) return PZ_OK;
-    t->i = (int64_t *)pz_realloc(c, t->i, (size_t)cap, sizeof(int64_t));
-    if (t->i == NULL) return PZ_ERR_NOMEM;
-    t->j = (int64_t *)pz_realloc(c, t->j, (size_t)cap, sizeof(int64_t));
-    if (t->j == NULL) return PZ_ERR_NOMEM;
-    t->x = (double *)pz_realloc(c, t->x, (size_t)cap, sizeof(double));
-    if (t->x == NULL) return PZ_ERR_NOMEM;
-    t->cap = cap;
-    return PZ_OK;
-}
-
 static void trip_free(pz_ctx *c, trip *t)
 {
     pz_free(c, t->i);
@@ -157,6 +144,12 @@ static void cm_view(const pz_sparse *A, cholmod_sparse *S)
 }
 
 /* ---- helpers --------------------------------------------------------- */
+
+static int cmp_i64(const void *a, const void *b)
+{
+    int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+    return x < y ? -1 : (x > y);
+}
 
 /* Errors of the helpers are reported as from fe_assemble. */
 #define AERR(c, ...) \
@@ -297,19 +290,173 @@ static void make_input(const fe_mesh *mesh, const fe_model *md, int e,
     in->drill = drill;
 }
 
+/* ---- the sparsity pattern --------------------------------------------- */
+
+/* Symmetric-lower CSC pattern of K and M: the column of DOF d holds every
+ * DOF >= d of the nodes that share an element with d's node (DOFs are
+ * numbered node by node, so rows come sorted).  Values are not allocated
+ * beyond the pattern's x (zeros). */
+static int build_pattern(pz_ctx *c, const fe_mesh *mesh,
+                         const fe_system *S, pz_sparse **P)
+{
+    int64_t *pair = NULL, np = 0, k, q, nnz = 0;
+    int64_t *nptr = NULL;
+    int *nbr = NULL, e, a, b, nn = mesh->nnode, st = PZ_OK;
+    *P = NULL;
+    for (e = 0; e < mesh->nelem; e++)
+        if (S->elem_section[e] >= 0) {
+            int nv = mesh->eptr[e + 1] - mesh->eptr[e];
+            np += (int64_t)nv * nv;
+        }
+    pair = (int64_t *)pz_malloc(c, (size_t)np + 1, sizeof(int64_t));
+    nptr = (int64_t *)pz_calloc(c, (size_t)nn + 1, sizeof(int64_t));
+    if (pair == NULL || nptr == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    np = 0;
+    for (e = 0; e < mesh->nelem; e++) {
+        const int *en = mesh->enode + mesh->eptr[e];
+        int nv = mesh->eptr[e + 1] - mesh->eptr[e];
+        if (S->elem_section[e] < 0) continue;
+        for (a = 0; a < nv; a++)
+            for (b = 0; b < nv; b++)
+                if (en[a] >= en[b])         /* row node >= column node */
+                    pair[np++] = (int64_t)en[b] * nn + en[a];
+    }
+    qsort(pair, (size_t)np, sizeof(int64_t), cmp_i64);
+    k = 0;
+    for (q = 0; q < np; q++)
+        if (q == 0 || pair[q] != pair[q - 1]) pair[k++] = pair[q];
+    np = k;
+    nbr = (int *)pz_malloc(c, (size_t)np + 1, sizeof(int));
+    if (nbr == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    for (q = 0; q < np; q++) {                   /* node CSR by column */
+        nptr[pair[q] / nn + 1]++;
+        nbr[q] = (int)(pair[q] % nn);
+    }
+    for (a = 0; a < nn; a++) nptr[a + 1] += nptr[a];
+    /* count, then fill */
+    for (b = 0; b < nn; b++)
+        for (a = 0; a < 6; a++) {
+            int d = S->node_dof[6 * b + a], r, cc;
+            if (d < 0) continue;
+            for (q = nptr[b]; q < nptr[b + 1]; q++)
+                for (cc = 0; cc < 6; cc++) {
+                    r = S->node_dof[6 * nbr[q] + cc];
+                    if (r >= d) nnz++;
+                }
+        }
+    st = pz_sparse_new(c, S->n, S->n, nnz, 1, P);
+    if (st) goto done;
+    nnz = 0;
+    (*P)->p[0] = 0;
+    for (b = 0; b < nn; b++)
+        for (a = 0; a < 6; a++) {
+            int d = S->node_dof[6 * b + a], r, cc;
+            if (d < 0) continue;
+            for (q = nptr[b]; q < nptr[b + 1]; q++)
+                for (cc = 0; cc < 6; cc++) {
+                    r = S->node_dof[6 * nbr[q] + cc];
+                    if (r >= d) {
+                        (*P)->i[nnz] = r;
+                        (*P)->x[nnz++] = 0;
+                    }
+                }
+            (*P)->p[d + 1] = nnz;
+        }
+done:
+    pz_free(c, pair);
+    pz_free(c, nptr);
+    pz_free(c, nbr);
+    return st;
+}
+
+/* Position of (row, col) in the pattern (present by construction). */
+static int64_t pat_find(const pz_sparse *P, int64_t row, int64_t col)
+{
+    int64_t lo = P->p[col], hi = P->p[col + 1] - 1;
+    while (lo <= hi) {
+        int64_t mid = lo + (hi - lo) / 2;
+        if (P->i[mid] == row) return mid;
+        if (P->i[mid] < row) lo = mid + 1;
+        else hi = mid - 1;
+    }
+    return -1;
+}
+
+/* New CSC with the pattern of P, values x, exact zeros dropped. */
+static int pat_values(pz_ctx *c, const pz_sparse *P, const double *x,
+                      pz_sparse **A)
+{
+    int64_t q, nnz = 0;
+    int j, st;
+    for (q = 0; q < P->p[P->n]; q++) nnz += x[q] != 0.0;
+    st = pz_sparse_new(c, P->m, P->n, nnz, 1, A);
+    if (st) return st;
+    nnz = 0;
+    (*A)->p[0] = 0;
+    for (j = 0; j < P->n; j++) {
+        for (q = P->p[j]; q < P->p[j + 1]; q++)
+            if (x[q] != 0.0) {
+                (*A)->i[nnz] = P->i[q];
+                (*A)->x[nnz++] = x[q];
+            }
+        (*A)->p[j + 1] = nnz;
+    }
+    return PZ_OK;
+}
+
+/* A = A + E (symmetric lower both), through CHOLMOD; A replaced. */
+static int sparse_add_to(pz_ctx *c, pz_sparse **A, const pz_sparse *E)
+{
+    cholmod_common cm;
+    cholmod_sparse vA, vE, *D;
+    double one[2] = {1, 0};
+    int st = PZ_OK;
+    int64_t nnz;
+    pz_sparse *R = NULL;
+    cm_start(c, &cm);
+    cm_view(*A, &vA);
+    cm_view(E, &vE);
+    D = cholmod_l_add(&vA, &vE, one, one, 1, 1, &cm);
+    if (D == NULL) {
+        st = PZ_ERROR(c, cm.status == CHOLMOD_OUT_OF_MEMORY ? PZ_ERR_NOMEM
+                                                           : PZ_ERR_NUMERIC,
+                      "cholmod_l_add failed (status %d)", cm.status);
+    } else {
+        nnz = ((int64_t *)D->p)[(*A)->n];
+        st = pz_sparse_new(c, (*A)->m, (*A)->n, nnz, 1, &R);
+        if (!st) {
+            memcpy(R->p, D->p, (size_t)((*A)->n + 1) * sizeof(int64_t));
+            memcpy(R->i, D->i, (size_t)nnz * sizeof(int64_t));
+            memcpy(R->x, D->x, (size_t)nnz * sizeof(double));
+        }
+    }
+    cholmod_l_free_sparse(&D, &cm);
+    cholmod_l_finish(&cm);
+    st = cm_nomem(c, st);
+    if (st) {
+        pz_sparse_free(c, &R);
+        return st;
+    }
+    pz_sparse_free(c, A);
+    *A = R;
+    return PZ_OK;
+}
+
 /* ---- assembly -------------------------------------------------------- */
 
 int fe_assemble(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
                 fe_system **out)
 {
     fe_system *S = NULL;
-    trip tK = {0, 0, NULL, NULL, NULL}, tM = {0, 0, NULL, NULL, NULL};
+    trip tK = {0, 0, NULL, NULL, NULL};
     trip tP = {0, 0, NULL, NULL, NULL}, tA = {0, 0, NULL, NULL, NULL};
     int *ptop = NULL, *pbot = NULL, *active = NULL, *pch = NULL;
     unsigned *fixed = NULL;
     fe_layer *lay = NULL;
     double *kv = NULL;
     fe_shell_out *eo = NULL;
+    pz_sparse *P = NULL;
+    double *Kx = NULL, *Mx = NULL;
     int st = PZ_OK, e, k, maxply = 0, n = 0, i;
     double drill = md->drill > 0 ? md->drill : FE_DRILL_DEFAULT;
     char who[256];
@@ -467,16 +614,12 @@ int fe_assemble(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
                                         sizeof(double));
     if (!S->cap || !S->patch_area) { st = PZ_ERR_NOMEM; goto done; }
 
-    /* the element loop */
-    {
-        int64_t est = 0;
-        for (e = 0; e < mesh->nelem; e++)
-            if (S->elem_section[e] >= 0)
-                est += mesh->etype[e] == FE_QUAD4 ? 300 : 171;
-        st = trip_reserve(c, &tK, est + 16);
-        if (!st) st = trip_reserve(c, &tM, est + 16);
-        if (st) goto done;
-    }
+    /* the pattern, then the element loop scattering into it */
+    st = build_pattern(c, mesh, S, &P);
+    if (st) goto done;
+    Kx = (double *)pz_calloc(c, (size_t)P->p[n] + 1, sizeof(double));
+    Mx = (double *)pz_calloc(c, (size_t)P->p[n] + 1, sizeof(double));
+    if (Kx == NULL || Mx == NULL) { st = PZ_ERR_NOMEM; goto done; }
     for (e = 0; e < mesh->nelem; e++) {
         fe_shell_in in;
         int sec = S->elem_section[e], nv, gd[24], a, b, side;
@@ -496,15 +639,11 @@ int fe_assemble(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
             if (gd[b] < 0) continue;
             for (a = 0; a < 6 * nv; a++) {
                 size_t ab = (size_t)a + (size_t)eo->ndof * (size_t)b;
+                int64_t pos;
                 if (gd[a] < gd[b]) continue;         /* lower triangle */
-                if (eo->K[ab] != 0.0) {
-                    st = trip_add(c, &tK, gd[a], gd[b], eo->K[ab]);
-                    if (st) goto done;
-                }
-                if (eo->M[ab] != 0.0) {
-                    st = trip_add(c, &tM, gd[a], gd[b], eo->M[ab]);
-                    if (st) goto done;
-                }
+                pos = pat_find(P, gd[a], gd[b]);
+                Kx[pos] += eo->K[ab];
+                Mx[pos] += eo->M[ab];
             }
         }
         for (a = 0; a < nv; a++)
@@ -688,12 +827,19 @@ int fe_assemble(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
         trip_free(c, &tW);
         if (st) goto done;
     }
-    /* compress K and M */
-    st = trip_compress(c, &tK, n, n, 1, &S->K);
-    trip_free(c, &tK);
-    if (!st) st = trip_compress(c, &tM, n, n, 1, &S->M);
-    trip_free(c, &tM);
+    /* K and M from the pattern; springs and open-circuit stiffening (the
+     * triplets tK) added through CHOLMOD */
+    st = pat_values(c, P, Kx, &S->K);
+    if (!st) st = pat_values(c, P, Mx, &S->M);
     if (st) goto done;
+    if (tK.n > 0) {
+        pz_sparse *E = NULL;
+        st = trip_compress(c, &tK, n, n, 1, &E);
+        if (!st) st = sparse_add_to(c, &S->K, E);
+        pz_sparse_free(c, &E);
+        if (st) goto done;
+    }
+    trip_free(c, &tK);
     if (md->rayleigh) {
         cholmod_common cm;
         cholmod_sparse vK, vM, *D;
@@ -725,7 +871,6 @@ int fe_assemble(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
     S = NULL;
 done:
     trip_free(c, &tK);
-    trip_free(c, &tM);
     trip_free(c, &tP);
     trip_free(c, &tA);
     pz_free(c, ptop);
@@ -736,6 +881,9 @@ done:
     pz_free(c, kv);
     pz_free(c, pch);
     pz_free(c, eo);
+    pz_free(c, Kx);
+    pz_free(c, Mx);
+    pz_sparse_free(c, &P);
     fe_system_free(c, &S);
     return st;
 }
