@@ -1,16 +1,17 @@
 /* assembly.c: the global loop around the shell kernel, supports, patches,
  * channels, shaker and measurement points, loads and the static solve.
  *
- * Method (see fe/model.h for the equations): element matrices from
- * fe_shell_element are scattered into triplet arrays (lower triangle of the
- * free DOFs only), which CHOLMOD compresses (cholmod_l_triplet_to_sparse:
- * duplicates summed, rows sorted) into symmetric-lower CSC, then copied
- * into core's pz_sparse (int64 CSC, the layout of cholmod_l).  Fixed DOFs
- * are never numbered.  Channels are formed from the patch coupling matrix
- * Kuv; an open-circuit voltage sensor adds k k' / C to the triplets of K
- * before compression.
- * Workspace: the triplets (about 300 per quadrilateral for K and M each),
- * one n-vector per channel at a time.
+ * Method (see fe/model.h for the equations): the symmetric-lower CSC
+ * pattern of the free DOFs is built from the node adjacency (build_pattern)
+ * and the element matrices of fe_shell_element are scattered into it
+ * (pat_find); exact zeros are dropped.  Springs and the open-circuit
+ * stiffening k k' / C of voltage sensors are triplets that CHOLMOD
+ * compresses (cholmod_l_triplet_to_sparse) and adds (cholmod_l_add); Kuv
+ * (n x npatch) is compressed from triplets too.  Results are core's
+ * pz_sparse (int64 CSC, the layout of cholmod_l).  Fixed DOFs are never
+ * numbered.
+ * Workspace: the node pairs (16 per quadrilateral), the pattern and two
+ * value arrays, one n-vector per channel at a time.
  * Failure modes: PZ_ERR_INPUT naming the group, element or item at fault;
  * PZ_ERR_NOMEM; PZ_ERR_NUMERIC (CHOLMOD failure, residual check).
  */

@@ -153,8 +153,9 @@ typedef struct fe_system {
 } fe_system;
 
 /* Assemble the model on the mesh: element loop (fe_shell_element) scattered
- * into triplets, compressed with CHOLMOD (cholmod_l_triplet_to_sparse,
- * symmetric lower), supports, patches and channels as in the file comment.
+ * into the symmetric-lower CSC pattern of the node graph (extras through
+ * CHOLMOD triplets), supports, patches and channels as in the file
+ * comment.
  * Allocates *sys (fe_system_free).  PZ_ERR_INPUT naming the item for: a
  * group the model names that the mesh lacks or that is empty, an element in
  * two sections, a patch element outside every section, two patches on the
