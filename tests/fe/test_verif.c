@@ -11,6 +11,11 @@
 #include <math.h>
 #include <stdio.h>
 
+#include <stdlib.h>
+#include <string.h>
+
+#include "fe/model.h"
+#include "fe_testmesh.h"
 #include "fe_verif.h"
 
 static double err(double v, double ref) { return fabs(v / ref - 1); }
@@ -116,6 +121,87 @@ static void test_drilling_independence(void **state)
     }
 }
 
+static void strip_x(double s, double t, const void *data, double x[3])
+{
+    (void)data;
+    x[0] = 1.0 * s;
+    x[1] = 0.1 * t;
+    x[2] = 0;
+}
+
+/* Orthotropic cantilever strip (L = 1, b = 0.1, t = 0.01, nu12 = 0): the
+ * tip deflection is Euler-Bernoulli F L^3 / (3 E I) plus Timoshenko shear
+ * F L / (5/6 G A), with E = E1 for plies at 0 deg from the reference
+ * direction x and E = E2 at 90 deg (ply rotation and reference direction
+ * through the element). */
+static double strip_tip(pz_ctx *c, double angle, const double ref[3])
+{
+    fe_mesh *m = NULL;
+    fe_system *S = NULL;
+    fe_material mat;
+    fe_ply ply;
+    fe_section_def sec;
+    fe_support_def sup;
+    fe_model md;
+    double *f, *u, F[3] = {0, 0, 0.5}, w;
+    assert_int_equal(fe_test_grid(c, 20, 2, 0, strip_x, NULL, &m), PZ_OK);
+    assert_int_equal(fe_material_orthotropic(c, "ply", 100e9, 10e9, 0.0, 5e9,
+                                             5e9, 5e9, 1600, &mat), PZ_OK);
+    ply.mat = &mat;
+    ply.thickness = 0.01;
+    ply.angle = angle;
+    memset(&sec, 0, sizeof(sec));
+    sec.name = "strip";
+    sec.group = "shell";
+    sec.nply = 1;
+    sec.ply = &ply;
+    sec.top_kind = FE_TOP_DIRECTION;
+    sec.top_dir[2] = 1;
+    sec.has_ref = 1;
+    memcpy(sec.ref, ref, sizeof(sec.ref));
+    memset(&sup, 0, sizeof(sup));
+    sup.name = "clamp";
+    sup.group = "s0";
+    sup.fix = 63;
+    memset(&md, 0, sizeof(md));
+    md.nsection = 1;
+    md.section = &sec;
+    md.nsupport = 1;
+    md.support = &sup;
+    assert_int_equal(fe_assemble(c, m, &md, &S), PZ_OK);
+    f = (double *)calloc((size_t)S->n, sizeof(double));
+    u = (double *)calloc((size_t)S->n, sizeof(double));
+    assert_true(f && u);
+    assert_int_equal(fe_load_point(c, S, fe_mesh_group(m, "c10")->node[0], F,
+                                   f), PZ_OK);
+    assert_int_equal(fe_load_point(c, S, fe_mesh_group(m, "c11")->node[0], F,
+                                   f), PZ_OK);
+    assert_int_equal(fe_static_solve(c, S, f, u), PZ_OK);
+    w = fe_system_value(S, u, fe_mesh_group(m, "c10")->node[0], 2);
+    free(f);
+    free(u);
+    fe_system_free(c, &S);
+    fe_mesh_free(c, &m);
+    return w;
+}
+
+static void test_orthotropic_strip(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    const double I = 0.1 * 1e-6 / 12, A = 0.1 * 0.01, G = 5e9;
+    const double x[3] = {1, 0, 0}, y[3] = {0, 1, 0};
+    const double half_pi = 2 * atan(1.0);
+    double w1 = 1.0 / (3 * 100e9 * I) + 1.0 / (5.0 / 6 * G * A);
+    double w2 = 1.0 / (3 * 10e9 * I) + 1.0 / (5.0 / 6 * G * A);
+    double a = strip_tip(c, 0, x), b = strip_tip(c, half_pi, x);
+    double d = strip_tip(c, -half_pi, y);     /* ref y, ply at -90: along x */
+    print_message("orthotropic strip: E1 %.5e (ref %.5e), E2 %.5e (ref "
+                  "%.5e), ref y at -90 deg %.5e\n", a, w1, b, w2, d);
+    assert_close(a, w1, 5e-3, 0);
+    assert_close(b, w2, 5e-3, 0);
+    assert_close(d, a, 1e-9, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -126,6 +212,9 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_fv12, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_clamped_cyl, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_orthotropic_strip,
+                                        pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_drilling_independence,
                                         pz_test_ctx_setup,
