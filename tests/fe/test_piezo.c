@@ -391,6 +391,29 @@ static void test_patch_errors(void **state)
     assert_status_msg(c, fe_assemble(c, B.m, &B.md, &S), PZ_ERR_INPUT,
                       "channels.A|no patches");
     pz_ctx_clear(c);
+    B.md.nchannel = 0;
+    /* degenerate elements are named with their tag: move node (1, 1) of
+     * the grid onto node (0, 0), then across it (a bow-tie) */
+    {
+        double *x = B.m->xyz + 3 * fe_test_node(2, 1, 1);
+        double keep[3];
+        memcpy(keep, x, sizeof(keep));
+        x[0] = x[1] = 0;
+        assert_status_msg(c, fe_assemble(c, B.m, &B.md, &S), PZ_ERR_INPUT,
+                          "element 1 (sections.beam)|zero-area");
+        pz_ctx_clear(c);
+        x[0] = -0.05;
+        x[1] = 0.012;
+        assert_status_msg(c, fe_assemble(c, B.m, &B.md, &S), PZ_ERR_INPUT,
+                          "element 1 (sections.beam)|inverted");
+        pz_ctx_clear(c);
+        memcpy(x, keep, sizeof(keep));
+        x[2] = 0.02;                     /* lifted: a warped element */
+        assert_status_msg(c, fe_assemble(c, B.m, &B.md, &S), PZ_ERR_INPUT,
+                          "element 1 (sections.beam)|badly warped");
+        pz_ctx_clear(c);
+        memcpy(x, keep, sizeof(keep));
+    }
     beam_free(c, &B);
 }
 
