@@ -499,19 +499,16 @@ static void emit_aligned(sbuf *b, const char *acc, int sh, int first)
 /* One row's increment into variable dv: the groups, aligned by constant
  * powers of two, one rounding. */
 static void emit_row(sbuf *b, const cg_impl *im, int i, const char *dv,
-                     const char *x0, const char *x1, int resonator)
+                     const char *x0, const char *x1, int resonator,
+                     const char *coeft)
 {
-    const char *sa[2], *sy[64], *sg[64];
-    char ybuf[64][16], gbuf[64][16];
+    const char *sa[2], *sg[64];
+    char gbuf[64][16];
     int64_t qa[2];
     int j, first, na, nb = 0, ng, F = im->F[i];
     int ny = im->ny, nu = im->nu;
     sa[0] = x0;
     sa[1] = x1;
-    for (j = 0; j < ny && j < 64; j++) {
-        snprintf(ybuf[j], sizeof ybuf[j], "y[%d]", j);
-        sy[j] = ybuf[j];
-    }
     for (j = 0; j < nu && j < 64; j++) {
         snprintf(gbuf[j], sizeof gbuf[j], "du[%d]", j);
         sg[j] = gbuf[j];
@@ -531,23 +528,24 @@ static void emit_row(sbuf *b, const cg_impl *im, int i, const char *dv,
     na = emit_terms(b, "a", i, qa, 2, sa, &first);
     sb_printf(b, "%s;\n", na ? "" : " 0");
     {
-        /* y group: b, or bs while the internal model is held */
-        int ns;
-        sb_printf(b, "        int64_t ab = hold ? (int64_t)(");
+        /* y group: the row of b, or of bs while the internal model is held
+         * (one exponent for both) */
+        int64_t qy[64];
+        for (j = 0; j < ny && j < 64; j++)
+            qy[j] = im->qb[(size_t)i * ny + j] | im->qs[(size_t)i * ny + j];
+        (void)coeft;
+        sb_printf(b, "        int64_t ab =");
         first = 1;
-        ns = emit_terms(b, "bs", i, im->qs + (size_t)i * ny, ny, sy, &first);
-        sb_printf(b, "%s)", ns ? "" : "0");
-        if (ns && F - im->fs[i] > 0)
-            sb_printf(b, " * INT64_C(%lld)",
-                      (long long)((int64_t)1 << (F - im->fs[i])));
-        sb_printf(b, "\n            : (int64_t)(");
-        first = 1;
-        nb = emit_terms(b, "b", i, im->qb + (size_t)i * ny, ny, sy, &first);
-        sb_printf(b, "%s)", nb ? "" : "0");
-        if (nb && F - im->fb[i] > 0)
-            sb_printf(b, " * INT64_C(%lld)",
-                      (long long)((int64_t)1 << (F - im->fb[i])));
-        sb_printf(b, ";\n");
+        nb = 0;
+        for (j = 0; j < ny && j < 64; j++) {
+            if (qy[j] == 0)
+                continue;
+            sb_printf(b, "%s(int64_t)bt[%d][%d] * y[%d]",
+                      first ? "\n            " : "\n            + ", i, j, j);
+            first = 0;
+            nb++;
+        }
+        sb_printf(b, "%s;\n", nb ? "" : " 0");
     }
     first = 1;
     sb_printf(b, "        int64_t ag =");
@@ -555,7 +553,7 @@ static void emit_row(sbuf *b, const cg_impl *im, int i, const char *dv,
     sb_printf(b, "%s;\n", ng ? "" : " 0");
     sb_printf(b, "        %s = (", dv);
     emit_aligned(b, "aa", F - im->fa[i], 1);
-    emit_aligned(b, "ab", 0, 0);
+    emit_aligned(b, "ab", F - im->fb[i], 0);
     if (ng)
         emit_aligned(b, "ag", F - im->fg[i], 0);
     else
@@ -566,7 +564,7 @@ static void emit_row(sbuf *b, const cg_impl *im, int i, const char *dv,
 
 static void emit_fixed_bodies(sbuf *ob, sbuf *ub, const cg_impl *im,
                               const char *up, const char *statet,
-                              const char *sigt)
+                              const char *sigt, const char *coeft)
 {
     int m, k, j, nz = im->nz, ny = im->ny;
     const char *sx[256], *sy[64];
@@ -607,14 +605,14 @@ static void emit_fixed_bodies(sbuf *ob, sbuf *ub, const cg_impl *im,
         snprintf(a1, sizeof a1, "x[%d]", i + 1);
         if (im->bkind[k] == CG_BLK_REAL) {
             sb_printf(ub, "    /* block %d: real pole, state %d */\n", k + 1, i);
-            emit_row(ub, im, i, "d0", a0, "0", 0);
+            emit_row(ub, im, i, "d0", a0, "0", 0, coeft);
             sb_printf(ub, "    x[%d] = (%s)sat_(x[%d] + d0, XMAX, &s->status, "
                       "%s_ST_SAT_X);\n", i, statet, i, up);
         } else if (im->bkind[k] == CG_BLK_PAIR) {
             sb_printf(ub, "    /* block %d: normal pair, states %d, %d */\n",
                       k + 1, i, i + 1);
-            emit_row(ub, im, i, "d0", a0, a1, 0);
-            emit_row(ub, im, i + 1, "d1", a0, a1, 0);
+            emit_row(ub, im, i, "d0", a0, a1, 0, coeft);
+            emit_row(ub, im, i + 1, "d1", a0, a1, 0, coeft);
             sb_printf(ub, "    x[%d] = (%s)sat_(x[%d] + d0, XMAX, &s->status, "
                       "%s_ST_SAT_X);\n", i, statet, i, up);
             sb_printf(ub, "    x[%d] = (%s)sat_(x[%d] + d1, XMAX, &s->status, "
@@ -625,12 +623,12 @@ static void emit_fixed_bodies(sbuf *ob, sbuf *ub, const cg_impl *im,
                       i + 1);
             snprintf(b0, sizeof b0, "((int64_t)x[%d] * INT64_C(%lld))", i + 1,
                      (long long)((int64_t)1 << im->esplit));
-            emit_row(ub, im, i, "d0", im->esplit ? b0 : a1, a1, 1);
+            emit_row(ub, im, i, "d0", im->esplit ? b0 : a1, a1, 1, coeft);
             sb_printf(ub, "    x[%d] = (%s)sat_(x[%d] + d0, XMAX, &s->status, "
                       "%s_ST_SAT_X);\n", i, statet, i, up);
             snprintf(b0, sizeof b0, "((int64_t)x[%d] * INT64_C(%lld))", i,
                      (long long)((int64_t)1 << im->esplit));
-            emit_row(ub, im, i + 1, "d1", im->esplit ? b0 : a0, a0, 1);
+            emit_row(ub, im, i + 1, "d1", im->esplit ? b0 : a0, a0, 1, coeft);
             sb_printf(ub, "    x[%d] = (%s)sat_(x[%d] + d1, XMAX, &s->status, "
                       "%s_ST_SAT_X);\n", i + 1, statet, i + 1, up);
         }
@@ -837,7 +835,7 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
         sbuf ob, ub;
         sb_init(&ob, c);
         sb_init(&ub, c);
-        emit_fixed_bodies(&ob, &ub, im, up, sigt, sigt);
+        emit_fixed_bodies(&ob, &ub, im, up, sigt, sigt, coeft);
         st = kv_take(c, &t, "OUTPUT_BODY", &ob);
         if (!st)
             st = kv_take(c, &t, "UPDATE_BODY", &ub);

@@ -111,6 +111,34 @@ static int quant_row(pz_ctx *c, int cb, int ngrp, const double *const *co,
                 Fr = f[g];
             present = 1;
         }
+        if (ngrp == 4) {
+            /* groups 1 (b) and 3 (bs) share one exponent, so that the step
+             * selects a coefficient row and nothing else (the hold) */
+            int p1 = 0, p3 = 0;
+            for (j = 0; j < len[1]; j++)
+                p1 = p1 || co[1][j] != 0.0;
+            for (j = 0; j < len[3]; j++)
+                p3 = p3 || co[3][j] != 0.0;
+            if (p1 && p3 && f[1] != f[3]) {
+                int fm = f[1] < f[3] ? f[1] : f[3];
+                f[1] = f[3] = fm;
+                for (j = 0; j < len[1]; j++)
+                    q[1][j] = (int64_t)llround(ldexp(co[1][j], fm));
+                for (j = 0; j < len[3]; j++)
+                    q[3][j] = (int64_t)llround(ldexp(co[3][j], fm));
+                Fr = 0;
+                for (g = 0; g < ngrp; g++) {
+                    int pg = 0;
+                    for (j = 0; j < len[g]; j++)
+                        pg = pg || co[g][j] != 0.0;
+                    if (pg && f[g] > Fr)
+                        Fr = f[g];
+                }
+            } else if (p1 && !p3)
+                f[3] = f[1];
+            else if (p3 && !p1)
+                f[1] = f[3];
+        }
         if (!present) {
             *F = 1;
             *bound = 0.0;

@@ -86,6 +86,7 @@ void gold_update(gold_state *s, const gold_sig *y,
 {
     int32_t *x = s->x;
     int64_t du[GOLD_NU], d0, d1;
+    const int16_t (*bt)[GOLD_NY];   /* b, or bs while held */
     int m, hold = 0;
     for (m = 0; m < GOLD_NU; m++) {
         du[m] = sat_((int64_t)u_applied[m] - s->ulin[m], WIDE, &s->status,
@@ -99,18 +100,17 @@ void gold_update(gold_state *s, const gold_sig *y,
         s->status |= GOLD_ST_HOLD;
     else
         s->status &= ~GOLD_ST_HOLD;
+    bt = hold ? TB->bs : TB->b;
     /* block 1: real pole, state 0 */
     {   /* row 0: F = 18 */
         int64_t aa =
             (int64_t)TB->a[0][0] * x[0];
-        int64_t ab = hold ? (int64_t)(
-            (int64_t)TB->bs[0][0] * y[0]) * INT64_C(16)
-            : (int64_t)(
-            (int64_t)TB->b[0][0] * y[0]) * INT64_C(16);
+        int64_t ab =
+            (int64_t)bt[0][0] * y[0];
         int64_t ag =
             (int64_t)TB->g[0][0] * du[0];
         d0 = (aa
-              + ab
+              + ab * INT64_C(16)
               + ag * INT64_C(128)
               + INT64_C(131072)) >> 18;
     }
@@ -120,14 +120,12 @@ void gold_update(gold_state *s, const gold_sig *y,
         int64_t aa =
             (int64_t)TB->a[1][0] * x[1]
             + (int64_t)TB->a[1][1] * x[2];
-        int64_t ab = hold ? (int64_t)(
-            (int64_t)TB->bs[1][0] * y[0]) * INT64_C(16)
-            : (int64_t)(
-            (int64_t)TB->b[1][0] * y[0]) * INT64_C(16);
+        int64_t ab =
+            (int64_t)bt[1][0] * y[0];
         int64_t ag =
             (int64_t)TB->g[1][0] * du[0];
         d0 = (aa
-              + ab
+              + ab * INT64_C(16)
               + ag * INT64_C(128)
               + INT64_C(131072)) >> 18;
     }
@@ -135,14 +133,12 @@ void gold_update(gold_state *s, const gold_sig *y,
         int64_t aa =
             (int64_t)TB->a[2][0] * x[1]
             + (int64_t)TB->a[2][1] * x[2];
-        int64_t ab = hold ? (int64_t)(
-            (int64_t)TB->bs[2][0] * y[0]) * INT64_C(16)
-            : (int64_t)(
-            (int64_t)TB->b[2][0] * y[0]) * INT64_C(16);
+        int64_t ab =
+            (int64_t)bt[2][0] * y[0];
         int64_t ag =
             (int64_t)TB->g[2][0] * du[0];
         d1 = (aa
-              + ab
+              + ab * INT64_C(16)
               + ag * INT64_C(256)
               + INT64_C(131072)) >> 18;
     }
@@ -154,12 +150,11 @@ void gold_update(gold_state *s, const gold_sig *y,
         int64_t aa =
             (int64_t)TB->a[3][0] * ((int64_t)x[4] * INT64_C(32768))
             + (int64_t)TB->a[3][1] * x[4];
-        int64_t ab = hold ? (int64_t)(0)
-            : (int64_t)(
-            (int64_t)TB->b[3][0] * y[0]) * INT64_C(65536);
+        int64_t ab =
+            (int64_t)bt[3][0] * y[0];
         int64_t ag = 0;
         d0 = (aa
-              + ab
+              + ab * INT64_C(65536)
               + ag
               + INT64_C(536870912)) >> 30;
     }
@@ -168,12 +163,11 @@ void gold_update(gold_state *s, const gold_sig *y,
         int64_t aa =
             (int64_t)TB->a[4][0] * ((int64_t)x[3] * INT64_C(32768))
             + (int64_t)TB->a[4][1] * x[3];
-        int64_t ab = hold ? (int64_t)(0)
-            : (int64_t)(
-            (int64_t)TB->b[4][0] * y[0]) * INT64_C(65536);
+        int64_t ab =
+            (int64_t)bt[4][0] * y[0];
         int64_t ag = 0;
         d1 = (aa
-              + ab
+              + ab * INT64_C(65536)
               + ag
               + INT64_C(536870912)) >> 30;
     }
