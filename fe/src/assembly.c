@@ -1096,6 +1096,39 @@ done:
     return st;
 }
 
+int fe_load_line(pz_ctx *c, const fe_mesh *mesh, const fe_system *sys,
+                 const char *group, double q, const double dir[3],
+                 double *f)
+{
+    double dn = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+    const fe_group *g;
+    int st = PZ_OK, j, nline = 0;
+    if (!(dn > 0))
+        return PZ_ERROR(c, PZ_ERR_INPUT, "line load: zero direction");
+    g = need_group(c, mesh, group, "line load", &st);
+    if (g == NULL) return st;
+    for (j = 0; j < g->nelem; j++) {
+        int e = g->elem[j], a, b;
+        const int *en = mesh->enode + mesh->eptr[e];
+        double L = 0;
+        if (mesh->etype[e] != FE_LINE2) continue;
+        nline++;
+        for (b = 0; b < 3; b++) {
+            double d = mesh->xyz[3 * en[1] + b] - mesh->xyz[3 * en[0] + b];
+            L += d * d;
+        }
+        L = sqrt(L);
+        for (a = 0; a < 2; a++)
+            for (b = 0; b < 3; b++) {
+                int d = sys->node_dof[6 * en[a] + b];
+                if (d >= 0) f[d] += 0.5 * q * L * dir[b] / dn;
+            }
+    }
+    if (nline == 0)
+        return AERR(c, "line load: group '%s' has no line elements", group);
+    return PZ_OK;
+}
+
 int fe_load_point(pz_ctx *c, const fe_system *sys, int node,
                   const double F[3], double *f)
 {

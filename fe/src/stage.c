@@ -154,14 +154,17 @@ const pz_keydef fe_keys[] = {
      "piezoshell static: the loads"},
     {"static.loads.[]", PZ_KEY_MAP, "", NULL, 0, 0, 0, 0, "one load"},
     {"static.loads.[].type", PZ_KEY_STRING, "", NULL, 0, 0, 0, 1,
-     "area (q per area on a group) | point (force at a point) | patch"
-     " (voltage on a patch) | gravity (self weight, M g)"},
+     "area (q per area on a group) | line (q per length on a group of"
+     " lines) | point (force at a point) | patch (voltage on a patch) |"
+     " gravity (self weight, M g)"},
     {"static.loads.[].group", PZ_KEY_STRING, "", NULL, 0, 0, 0, 0,
-     "area: surface group (default all); point: point group"},
-    {"static.loads.[].q", PZ_KEY_REAL, "N/m^2", NULL, -HUGE_VAL, HUGE_VAL, 0,
-     0, "area: load per area along direction"},
+     "area: surface group (default all); line: line group; point: point"
+     " group"},
+    {"static.loads.[].q", PZ_KEY_REAL, "N/m^2 or N/m", NULL, -HUGE_VAL,
+     HUGE_VAL, 0, 0, "area: load per area, line: per length, along"
+     " direction"},
     {"static.loads.[].direction", PZ_KEY_REALS, "", NULL, 0, 0, 0, 0,
-     "area, gravity: direction; gravity: g vector [m/s^2]"},
+     "area, line: direction; gravity: the g vector [m/s^2]"},
     {"static.loads.[].force", PZ_KEY_REALS, "N", NULL, 0, 0, 0, 0,
      "point: force vector"},
     {"static.loads.[].patch", PZ_KEY_STRING, "", NULL, 0, 0, 0, 0,
@@ -1114,6 +1117,19 @@ static int fe_static_run(pz_ctx *c, const pz_case *cs, const char *outdir,
             snprintf(p, sizeof(p), "static.loads.%d.direction", k);
             if ((st = vec3(c, cs, p, d)) != 0) break;
             st = fe_load_area(c, mesh, &cm->model, S, grp, q, d, f);
+        } else if (strcmp(type, "line") == 0) {
+            double q, d[3];
+            snprintf(p, sizeof(p), "static.loads.%d.q", k);
+            if ((st = need_real(c, cs, p, "a line load needs q", &q)) != 0)
+                break;
+            snprintf(p, sizeof(p), "static.loads.%d.direction", k);
+            if ((st = vec3(c, cs, p, d)) != 0) break;
+            snprintf(p, sizeof(p), "static.loads.%d.group", k);
+            if (grp == NULL) {
+                st = bad(c, cs, p, "a line load needs a group of lines");
+                break;
+            }
+            st = fe_load_line(c, mesh, S, grp, q, d, f);
         } else if (strcmp(type, "point") == 0) {
             double F[3];
             const fe_group *g = grp ? fe_mesh_group(mesh, grp) : NULL;
@@ -1156,7 +1172,8 @@ static int fe_static_run(pz_ctx *c, const pz_case *cs, const char *outdir,
             pz_free(c, ug);
         } else {
             snprintf(p, sizeof(p), "static.loads.%d.type", k);
-            st = bad(c, cs, p, "must be area, point, patch or gravity");
+            st = bad(c, cs, p, "must be area, line, point, patch or "
+                     "gravity");
         }
     }
     if (!st) st = fe_static_solve(c, S, f, u);

@@ -134,7 +134,8 @@ static void strip_x(double s, double t, const void *data, double x[3])
  * F L / (5/6 G A), with E = E1 for plies at 0 deg from the reference
  * direction x and E = E2 at 90 deg (ply rotation and reference direction
  * through the element). */
-static double strip_tip(pz_ctx *c, double angle, const double ref[3])
+static double strip_tip(pz_ctx *c, double angle, const double ref[3],
+                        int line)
 {
     fe_mesh *m = NULL;
     fe_system *S = NULL;
@@ -172,10 +173,15 @@ static double strip_tip(pz_ctx *c, double angle, const double ref[3])
     f = (double *)calloc((size_t)S->n, sizeof(double));
     u = (double *)calloc((size_t)S->n, sizeof(double));
     assert_true(f && u);
-    assert_int_equal(fe_load_point(c, S, fe_mesh_group(m, "c10")->node[0], F,
-                                   f), PZ_OK);
-    assert_int_equal(fe_load_point(c, S, fe_mesh_group(m, "c11")->node[0], F,
-                                   f), PZ_OK);
+    if (line) {                 /* 10 N/m along the tip edge: 1 N */
+        double dz[3] = {0, 0, 1};
+        assert_int_equal(fe_load_line(c, m, S, "s1", 10.0, dz, f), PZ_OK);
+    } else {
+        assert_int_equal(fe_load_point(c, S, fe_mesh_group(m, "c10")->node[0],
+                                       F, f), PZ_OK);
+        assert_int_equal(fe_load_point(c, S, fe_mesh_group(m, "c11")->node[0],
+                                       F, f), PZ_OK);
+    }
     assert_int_equal(fe_static_solve(c, S, f, u), PZ_OK);
     w = fe_system_value(S, u, fe_mesh_group(m, "c10")->node[0], 2);
     free(f);
@@ -193,13 +199,15 @@ static void test_orthotropic_strip(void **state)
     const double half_pi = 2 * atan(1.0);
     double w1 = 1.0 / (3 * 100e9 * I) + 1.0 / (5.0 / 6 * G * A);
     double w2 = 1.0 / (3 * 10e9 * I) + 1.0 / (5.0 / 6 * G * A);
-    double a = strip_tip(c, 0, x), b = strip_tip(c, half_pi, x);
-    double d = strip_tip(c, -half_pi, y);     /* ref y, ply at -90: along x */
+    double a = strip_tip(c, 0, x, 0), b = strip_tip(c, half_pi, x, 0);
+    double d = strip_tip(c, -half_pi, y, 0);  /* ref y, ply at -90: along x */
+    double l = strip_tip(c, 0, x, 1);         /* the same 1 N as a line load */
     print_message("orthotropic strip: E1 %.5e (ref %.5e), E2 %.5e (ref "
                   "%.5e), ref y at -90 deg %.5e\n", a, w1, b, w2, d);
     assert_close(a, w1, 5e-3, 0);
     assert_close(b, w2, 5e-3, 0);
     assert_close(d, a, 1e-9, 0);
+    assert_close(l, w1, 5e-3, 0);
 }
 
 int main(void)

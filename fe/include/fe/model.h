@@ -187,6 +187,14 @@ int fe_load_area(pz_ctx *c, const fe_mesh *mesh, const fe_model *model,
                  const fe_system *sys, const char *group, double q,
                  const double dir[3], double *f);
 
+/* f += consistent nodal forces of a uniform line load q [N/m] along dir
+ * (normalized) on the 2-node line elements of group (half of each
+ * segment's q L to each of its nodes).  PZ_ERR_INPUT naming the group when
+ * it is missing or has no line elements. */
+int fe_load_line(pz_ctx *c, const fe_mesh *mesh, const fe_system *sys,
+                 const char *group, double q, const double dir[3],
+                 double *f);
+
 /* f += F [N] (3 components) at node index. */
 int fe_load_point(pz_ctx *c, const fe_system *sys, int node,
                   const double F[3], double *f);
