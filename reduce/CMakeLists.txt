@@ -26,3 +26,11 @@ target_link_libraries(pz_reduce
           Spectra::Spectra MUMPS::dmumps_seq)
 # cli/ links the stage (rd_stage) when this is set
 set_target_properties(pz_reduce PROPERTIES PZ_PROVIDES_STAGE TRUE)
+# piezoshell calibrate (issue 4 item 9): fe in memory at every evaluation,
+# so it is built when fe is
+if(TARGET pz_fe)
+  target_sources(pz_reduce PRIVATE src/calibrate.c)
+  target_link_libraries(pz_reduce PRIVATE pz_fe)
+  set_target_properties(pz_reduce PROPERTIES PZ_PROVIDES_COMMANDS
+                        REDUCE_CALIBRATE)
+endif()
