@@ -1,9 +1,9 @@
 #!/bin/sh
 # ccx_funnel.sh: CalculiX peer run on the bare funnel shell (no patches):
 # the same gmsh mesh (funnel.geo at element size LC), S4/S3 shells (ccx
-# expands them to 20-node... no: to C3D8I/C3D6 bricks), 4 mm GFRP, the four
-# bolts fixed, the first six frequencies; then piezoshell fe + reduce on
-# the same bare case for comparison.  Usage: ccx_funnel.sh [LC] [OUTDIR]
+# expands them into one layer of C3D8I/C3D6 bricks), 4 mm GFRP, the four
+# bolt nodes fixed (1-6), the first six frequencies; then piezoshell fe +
+# reduce on the same bare case (bench/fe/funnel_bare.yaml) for comparison.  Usage: ccx_funnel.sh [LC] [OUTDIR]
 # Needs gmsh, ccx (Debian calculix-ccx) and build/bin/piezoshell (or
 # PIEZOSHELL=path).  Prints a markdown table row per tool.
 set -eu
