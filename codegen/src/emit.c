@@ -775,6 +775,30 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
                   "actuator limit; each sets a status bit.");
     if (!st)
         st = kv_take(c, &t, "SCALING_DOC", &doc);
+    for (k = 0; k < r->nblk; k++) {
+        int i0 = r->bstart[k];
+        double bd = 0.0;
+        for (i = i0; i < r->bstart[k + 1]; i++)
+            bd = fmax(bd, s->bound[i]);
+        if (r->bstart[k + 1] - i0 == 2)
+            sb_printf(&doc, "%s *   x[%d..%d]: ", k ? "\n" : "", i0, i0 + 1);
+        else
+            sb_printf(&doc, "%s *   x[%d]: ", k ? "\n" : "", i0);
+        sb_printf(&doc, "%s, scale 2^%d, bound %.4g", kind_name(r->bkind[k]),
+                  (int)lround(log2(s->S[i0])), bd);
+        if (r->bkind[k] == CG_BLK_RESONATOR)
+            sb_printf(&doc, ", %.6g Hz", r->theta[k] / (2.0 * M_PI * info->T));
+        else if (r->bunstable[k])
+            sb_printf(&doc, ", unstable");
+    }
+    for (j = 0; j < ny; j++)
+        sb_printf(&doc, "\n *   y[%d]: bound %.4g V (ADC full scale %.4g V)", j,
+                  s->ybound[j], hw->y_fs);
+    for (m = 0; m < nu; m++)
+        sb_printf(&doc, "\n *   u[%d]: bound %.4g V at the patch (limit %.4g V)",
+                  m, s->ubound[m], hw->amp_limit);
+    if (!st)
+        st = kv_take(c, &t, "BLOCK_DOC", &doc);
     /* README parts */
     if (fixed)
         sb_printf(&doc, "y and u are `%s` Q%d fractions of full scale: y = "

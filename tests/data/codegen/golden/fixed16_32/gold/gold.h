@@ -27,6 +27,15 @@
  *   update; states and outputs saturate (status bits).
  *   Closed-loop L1 bounds of the states (x2 headroom) set
  *   the scales.
+ *
+ * Blocks (state = scale x stored fraction; bound = closed-loop worst case
+ * for the hardware section's disturbance and noise, before the x2
+ * headroom):
+ *   x[0]: real pole, scale 2^0, bound 0.3
+ *   x[1..2]: normal pair, scale 2^1, bound 0.7
+ *   x[3..4]: resonator, scale 2^2, bound 1.5, 7.95775 Hz
+ *   y[0]: bound 0.5 V (ADC full scale 10 V)
+ *   u[0]: bound 3 V at the patch (limit 200 V)
  */
 #ifndef GOLD_H
 #define GOLD_H

@@ -22,6 +22,15 @@
  * Scaling and overflow.
  *   States saturate at +-1 (their scale is twice the closed-loop L1 bound);
  *   the output at the actuator limit; each sets a status bit.
+ *
+ * Blocks (state = scale x stored fraction; bound = closed-loop worst case
+ * for the hardware section's disturbance and noise, before the x2
+ * headroom):
+ *   x[0]: real pole, scale 2^0, bound 0.3
+ *   x[1..2]: normal pair, scale 2^1, bound 0.7
+ *   x[3..4]: resonator, scale 2^2, bound 1.5, 7.95775 Hz
+ *   y[0]: bound 0.5 V (ADC full scale 10 V)
+ *   u[0]: bound 3 V at the patch (limit 200 V)
  */
 #ifndef GOLD_H
 #define GOLD_H
