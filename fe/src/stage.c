@@ -1084,6 +1084,7 @@ static int fe_static_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     fe_system *S = NULL;
     double *f = NULL, *u = NULL;
     const pz_ynode *loads, *rep;
+    pz_ynode *report = NULL;
     char *dir = NULL, p[600];
     int st, k;
     (void)w;
@@ -1179,7 +1180,10 @@ static int fe_static_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     if (!st) st = fe_static_solve(c, S, f, u);
     if (st) goto done;
     rep = pz_case_node(cs, "static.report");
-    for (k = 0; rep && rep->kind == PZ_Y_SEQ && k < rep->n; k++) {
+    report = pz_ynode_new_map(c);
+    if (report == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    st = pz_ymap_set_int(c, report, "ndof", S->n);
+    for (k = 0; !st && rep && rep->kind == PZ_Y_SEQ && k < rep->n; k++) {
         const fe_group *g = rep->vals[k]->str
                                 ? fe_mesh_group(mesh, rep->vals[k]->str)
                                 : NULL;
@@ -1189,17 +1193,35 @@ static int fe_static_run(pz_ctx *c, const pz_case *cs, const char *outdir,
             st = bad(c, cs, p, "names no group of the mesh");
             break;
         }
-        for (j = 0; j < g->nnode; j++) {
-            int nd = g->node[j];
+        for (j = 0; !st && j < g->nnode; j++) {
+            int nd = g->node[j], q;
+            double v[6];
+            char key[700];
+            for (q = 0; q < 6; q++) v[q] = fe_system_value(S, u, nd, q);
             pz_log(c, 1, "%s node %lld: u = [%.6e, %.6e, %.6e] m, "
                    "r = [%.6e, %.6e, %.6e] rad", g->name,
-                   (long long)mesh->ntag[nd], fe_system_value(S, u, nd, 0),
-                   fe_system_value(S, u, nd, 1), fe_system_value(S, u, nd, 2),
-                   fe_system_value(S, u, nd, 3), fe_system_value(S, u, nd, 4),
-                   fe_system_value(S, u, nd, 5));
+                   (long long)mesh->ntag[nd], v[0], v[1], v[2], v[3], v[4],
+                   v[5]);
+            snprintf(key, sizeof(key), "points.%s.node_%lld.u", g->name,
+                     (long long)mesh->ntag[nd]);
+            st = pz_ymap_set_reals(c, report, key, v, 3);
+            snprintf(key, sizeof(key), "points.%s.node_%lld.r", g->name,
+                     (long long)mesh->ntag[nd]);
+            if (!st) st = pz_ymap_set_reals(c, report, key, v + 3, 3);
         }
     }
+    if (!st) {
+        char *text = NULL, *path = NULL;
+        size_t len = 0;
+        st = pz_yaml_emit(c, report, &text, &len);
+        if (!st) path = pz_asprintf(c, "%s/report.yaml", dir);
+        if (!st && path == NULL) st = PZ_ERR_NOMEM;
+        if (!st) st = pz_write_file(c, path, text, len);
+        pz_free(c, text);
+        pz_free(c, path);
+    }
 done:
+    pz_ynode_free(c, report);
     pz_free(c, f);
     pz_free(c, u);
     pz_free(c, dir);
@@ -1216,9 +1238,9 @@ static const char *const fe_static_sections[] = {
 const pz_stage_def fe_static_command = {
     "static",
     "static load case K u = f (verification of the shell element)",
-    "Solves K u = f for the case's static.loads (area, point, patch\n"
+    "Solves K u = f for the case's static.loads (area, line, point, patch\n"
     "voltage, gravity) and reports the displacements of the static.report\n"
-    "point groups.  See docs/fe.md.",
+    "groups in OUTDIR/static/report.yaml (and on the log).  See docs/fe.md.",
     0,
     fe_static_sections,
     NULL,

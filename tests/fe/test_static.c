@@ -12,6 +12,7 @@
 
 #include "core/case.h"
 #include "core/pipeline.h"
+#include "core/yaml.h"
 #include "fe/stage.h"
 #include "fe_verif.h"
 
@@ -52,6 +53,20 @@ static void test_scordelis_static(void **state)
                   "%.5f, ref 0.3024\n", -uz, wref);
     assert_close(-uz, wref, 1e-6, 0);
     assert_close(-uz, FE_REF_SCORDELIS, 0.02, 0);
+    {   /* the same number in OUTDIR/static/report.yaml */
+        char path[4200];
+        pz_ydoc *doc = NULL;
+        const pz_ynode *n;
+        double v;
+        snprintf(path, sizeof(path), "%s/static/report.yaml", dir);
+        assert_int_equal(pz_yaml_load_file(c, path, &doc), PZ_OK);
+        n = pz_ynode_at(doc->root, "points.A.node_4.u");
+        assert_non_null(n);
+        assert_int_equal(n->kind, PZ_Y_SEQ);
+        assert_int_equal(pz_ynode_real(c, doc, n->vals[2], "uz", &v), PZ_OK);
+        assert_close(v, uz, 1e-6, 0);
+        pz_ydoc_free(c, &doc);
+    }
     c->log = NULL;
     pz_case_free(c, &cs);
     pz_registry_free(c, &reg);
