@@ -558,6 +558,8 @@ void rd_cal_result_free(pz_ctx *c, rd_cal_result **res)
     pz_free(c, r->freq0);
     pz_free(c, r->freq);
     pz_free(c, r->resid);
+    pz_free(c, r->spectrum0);
+    pz_free(c, r->spectrum);
     pz_free(c, r);
     *res = NULL;
 }
@@ -627,8 +629,11 @@ int rd_calibrate(pz_ctx *c, const pz_case *cs, const rd_cal_problem *pb,
     R->freq0 = (double *)pz_calloc(c, (size_t)nt, sizeof(double));
     R->freq = (double *)pz_calloc(c, (size_t)nt, sizeof(double));
     R->resid = (double *)pz_calloc(c, (size_t)nt, sizeof(double));
+    R->nf = F.nf;
+    R->spectrum0 = (double *)pz_calloc(c, (size_t)F.nf, sizeof(double));
+    R->spectrum = (double *)pz_calloc(c, (size_t)F.nf, sizeof(double));
     if (!R->start || !R->value || !R->at_bound || !R->freq0 || !R->freq ||
-        !R->resid) {
+        !R->resid || !R->spectrum0 || !R->spectrum) {
         st = PZ_ERR_NOMEM;
         goto done;
     }
@@ -645,6 +650,8 @@ int rd_calibrate(pz_ctx *c, const pz_case *cs, const rd_cal_problem *pb,
     R->cost0 = cost;
     R->next0 = next;
     memcpy(R->freq0, fm, (size_t)nt * sizeof(double));
+    memcpy(R->spectrum0, F.f, (size_t)F.nf * sizeof(double));
+    memcpy(R->spectrum, F.f, (size_t)F.nf * sizeof(double));
     cal_log_point(c, "start", &F, fm, cost);
     if (pb->exclude_below > 0) {
         if ((st = cal_count(&F.ev, np, F.key, F.pv, pb->exclude_below,
@@ -743,6 +750,7 @@ int rd_calibrate(pz_ctx *c, const pz_case *cs, const rd_cal_problem *pb,
                 memcpy(r, rt, (size_t)nr * sizeof(double));
                 memcpy(fm, fmt, (size_t)nt * sizeof(double));
                 next = nextt;
+                memcpy(R->spectrum, F.f, (size_t)F.nf * sizeof(double));
                 cost = cal_cost(r, nr);
                 lambda = lambda / 3 < 1e-12 ? 1e-12 : lambda / 3;
                 accepted = 1;
@@ -903,6 +911,10 @@ int rd_cal_result_write(pz_ctx *c, const char *path, const pz_case *cs,
     if (!st) st = cal_set_reals(c, root, "start_freq_hz", res->freq0, pb->nt);
     if (!st) st = cal_set_reals(c, root, "freq_hz", res->freq, pb->nt);
     if (!st) st = cal_set_reals(c, root, "residuals", res->resid, pb->nt);
+    if (!st) st = cal_set_reals(c, root, "start_spectrum_hz", res->spectrum0,
+                                res->nf);
+    if (!st) st = cal_set_reals(c, root, "spectrum_hz", res->spectrum,
+                                res->nf);
     if (!st && isfinite(res->next0))
         st = pz_ymap_set_real(c, root, "start_next_mode_hz", res->next0);
     if (!st && isfinite(res->next))
@@ -981,6 +993,15 @@ static int cal_run(pz_ctx *c, const pz_case *cs, const char *outdir,
         pz_log(c, 1, "calibrate: mode %d: %.4f Hz (target %.4f, %+.3f%%; "
                "start %.4f)", pb->mode[j], res->freq[j], pb->target[j],
                100 * res->resid[j], res->freq0[j]);
+    {
+        char buf[512];
+        size_t o = 0;
+        for (j = 0; j < res->nf && o < sizeof buf; j++)
+            o += (size_t)snprintf(buf + o, sizeof buf - o, " %.4f",
+                                  res->spectrum[j]);
+        pz_log(c, 1, "calibrate: lowest %d modes at the fit:%s Hz", res->nf,
+               buf);
+    }
     if (pb->exclude_below > 0)
         pz_log(c, 1, "calibrate: %ld modes below %g Hz (next mode %.4f Hz)",
                res->below, pb->exclude_below, res->next);

@@ -127,6 +127,8 @@ static void test_recovers_known_parameters(void **state)
     assert_int_equal(res->below0, 3);
     assert_int_equal(res->below, 3);
     assert_close(res->next, f[3], 1e-6, 0);
+    assert_int_equal(res->nf, 4);
+    for (int i = 0; i < 4; i++) assert_close(res->spectrum[i], f[i], 1e-6, 0);
     rd_cal_result_free(c, &res);
     rd_cal_problem_free(c, &pb);
     pz_case_free(c, &cs);

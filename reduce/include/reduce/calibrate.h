@@ -97,6 +97,9 @@ typedef struct rd_cal_result {
     double *freq;            /* nt matched frequencies at the fit [Hz]      */
     double *resid;           /* nt (freq - target) / target                 */
     double next0, next;      /* first unmatched mode at start / fit [Hz]    */
+    int nf;                  /* modes computed per evaluation              */
+    double *spectrum0;       /* nf lowest frequencies at the start [Hz]     */
+    double *spectrum;        /* nf lowest frequencies at the fit [Hz]       */
     double cost0, cost;      /* 1/2 |r|^2 at start / fit (with the penalty) */
     int iterations;          /* accepted Levenberg-Marquardt steps          */
     int evaluations;         /* fe + eigen-solve runs                       */
