@@ -15,6 +15,10 @@
 //   n_mounts, mount_pos, mount_phase  discrete mounts: n points at meridian
 //                     fraction mount_pos (0: the narrow rim), the first at
 //                     mount_phase [deg], equally spaced
+//   mount_width       0: each mount is one node; > 0 (with mount_pos = 0):
+//                     each mount is an arc of the narrow rim of this length
+//                     [m] (a clamped flange under the bolt head: a mount
+//                     model that does not soften with mesh refinement)
 //   shaker_pos, shaker_angle  the shaker point (meridian fraction, deg)
 //   lc, lc_patch      element size on the shell and on the patches [m]
 SetFactory("OpenCASCADE");
@@ -24,6 +28,7 @@ DefineConstant[ r_narrow = 0.33, r_wide = 0.55, length = 0.40,
                 pos1 = 0.2, pos2 = 0.5, pos3 = 0.8,
                 angle_R = 0, angle_L = 180,
                 n_mounts = 4, mount_pos = 0.0, mount_phase = 45,
+                mount_width = 0.0,
                 shaker_pos = 0.9, shaker_angle = 90,
                 lc = 0.03, lc_patch = 0.0125 ];
 Geometry.Tolerance = 1e-9;
@@ -92,6 +97,16 @@ For k In {0 : n_mounts - 1}
   Point(1000 + k) = {(r_narrow + dr * s) * Cos(a), (r_narrow + dr * s) * Sin(a), dz * s};
   pts[] += {1000 + k};
 EndFor
+// the ends of the rim arcs of wide mounts
+If (mount_width > 0)
+  For k In {0 : n_mounts - 1}
+    a = (mount_phase + k * 360 / n_mounts) * Pi / 180;
+    da = mount_width / 2 / r_narrow;
+    Point(1050 + 2 * k) = {r_narrow * Cos(a - da), r_narrow * Sin(a - da), 0};
+    Point(1051 + 2 * k) = {r_narrow * Cos(a + da), r_narrow * Sin(a + da), 0};
+    pts[] += {1050 + 2 * k, 1051 + 2 * k};
+  EndFor
+EndIf
 a = shaker_angle * Pi / 180; s = shaker_pos * Lm;
 Point(1100) = {(r_narrow + dr * s) * Cos(a), (r_narrow + dr * s) * Sin(a), dz * s};
 meas_pos[] = {0.95, 0.95, 0.95, 0.5};
@@ -127,7 +142,21 @@ For side In {0 : 1}
   EndFor
 EndFor
 Physical Surface("shell") = Surface{:};
-Physical Point("mounts") = {1000 : 1000 + n_mounts - 1};
+If (mount_width > 0)
+  arcs[] = {};
+  For k In {0 : n_mounts - 1}
+    a = (mount_phase + k * 360 / n_mounts) * Pi / 180;
+    da = mount_width / 2 / r_narrow;
+    xs[] = {r_narrow * Cos(a - da), r_narrow * Cos(a), r_narrow * Cos(a + da)};
+    ys[] = {r_narrow * Sin(a - da), r_narrow * Sin(a), r_narrow * Sin(a + da)};
+    x0 = Min(Min(xs[0], xs[1]), xs[2]); x1 = Max(Max(xs[0], xs[1]), xs[2]);
+    y0 = Min(Min(ys[0], ys[1]), ys[2]); y1 = Max(Max(ys[0], ys[1]), ys[2]);
+    arcs[] += Curve In BoundingBox{x0 - 1e-5, y0 - 1e-5, -1e-5, x1 + 1e-5, y1 + 1e-5, 1e-5};
+  EndFor
+  Physical Curve("mounts") = {arcs[]};
+Else
+  Physical Point("mounts") = {1000 : 1000 + n_mounts - 1};
+EndIf
 Physical Point("shaker") = {1100};
 For k In {0 : 3}
   Physical Point(Sprintf("P%g", k + 1)) = {1200 + k};
