@@ -7,7 +7,10 @@
  * (a crash-*, timeout-* or oom-* file that scripts/fuzz.sh found).  A
  * reproducer of an open bug is listed in fuzz/regressions/known.txt with
  * the words of its breach: it must still show them (expected failure),
- * and the test fails once it does not, until the line is removed.  A harness aborts when its reader breaks
+ * and the test fails once it does not, until the line is removed.  Words
+ * "sanitizer: ..." mark a bug only ASan/UBSan see (undefined behaviour
+ * that breaks no contract): in the sanitizer build the file must still
+ * kill a forked child; in the plain build it just runs.  A harness aborts when its reader breaks
  * its contract (fuzz/fz_common.h), so a test passes when every file ran.
  * Under the sanitizer build the same files run under ASan and UBSan.
  * Then the k-th allocation loop over six corpus files of each target
@@ -22,8 +25,22 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "fz_common.h"
+
+/* Built with ASan (PIEZOSHELL_SANITIZE adds it together with UBSan)? */
+#if defined(__SANITIZE_ADDRESS__)
+#define PZ_REPLAY_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define PZ_REPLAY_SANITIZED 1
+#endif
+#endif
+#ifndef PZ_REPLAY_SANITIZED
+#define PZ_REPLAY_SANITIZED 0
+#endif
 #include "fz_targets.h"
 
 enum { FZ_MAX_TARGETS = 16 };
@@ -107,7 +124,31 @@ static int replay_dir(const fz_target *t, const char *kind, size_t *bytes)
             const char *kw = strcmp(kind, "regressions") == 0
                                  ? known_words(t->name, base)
                                  : NULL;
-            if (kw != NULL) {                /* an open bug: must show */
+            if (kw != NULL && strncmp(kw, "sanitizer:", 10) == 0) {
+                /* an open bug only a sanitizer sees: in a sanitizer build
+                 * it must still kill a child running it; in a plain build
+                 * it runs like any input */
+#if PZ_REPLAY_SANITIZED
+                pid_t pid;
+                int ws = 0;
+                fflush(NULL);
+                pid = fork();
+                if (pid == 0) {
+                    t->run(buf, len);
+                    _exit(0);
+                }
+                assert_true(pid > 0);
+                waitpid(pid, &ws, 0);
+                if (WIFEXITED(ws) && WEXITSTATUS(ws) == 0)
+                    fail_msg("%s runs clean under the sanitizers now: the "
+                             "bug '%s' is fixed; remove its line from "
+                             "fuzz/regressions/known.txt", paths[k], kw);
+                print_message("fuzz.replay: %s: open bug, still shown "
+                              "under the sanitizers (%s)\n", paths[k], kw);
+#else
+                t->run(buf, len);
+#endif
+            } else if (kw != NULL) {         /* an open bug: must show */
                 long before = fz_known_hits;
                 setenv("FZ_KNOWN", kw, 1);
                 setenv("FZ_QUIET", "1", 1);
