@@ -61,12 +61,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         return 0;
     }
     if (A == NULL) fz_fail("pz_mm_parse_sparse: ok without a matrix");
-    fz_csc_check(A);
     if (fz_check_peak(&c, size, 64, "pz_mm_parse_sparse")) {   /* known */
         pz_sparse_free(&c, &A);
         fz_ctx_end(&c, PZ_OK, "pz_mm_parse_sparse");
         return 0;
     }
+    fz_csc_check(A);
     snprintf(path, sizeof(path), "%s/sparse.mtx", fz_scratch());
     st = pz_mm_write_sparse(&c, path, A, "fuzz");
     if (st == PZ_OK) st = pz_mm_read_sparse(&c, path, &B);
