@@ -19,6 +19,7 @@
  * factor of A, and Spectra's n x ncv basis.
  * Failure modes: see rd_modes_compute in the header.
  */
+#include <float.h>
 #include <math.h>
 #include <string.h>
 #include <time.h>
@@ -32,6 +33,7 @@
 #define RD_SIGMA_FLOOR 1e-10  /* |sigma| at least this * max K_jj/M_jj       */
 #define RD_SIGMA_AUTO 39.47841760435743 /* (2 pi 1 Hz)^2, rad^2/s^2         */
 #define RD_COUNT_GAP 1e-6     /* count point above the highest mode wanted  */
+#define RD_FLOOR_FACTOR 16.0  /* rounding floor of a residual: this * eps * ... */
 
 static double rd_now(void)
 {
@@ -58,6 +60,7 @@ void rd_modes_free(pz_ctx *c, rd_modes **modes)
     pz_free(c, (*modes)->lambda);
     pz_free(c, (*modes)->freq_hz);
     pz_free(c, (*modes)->resid);
+    pz_free(c, (*modes)->resid_floor);
     pz_mat_free(c, &(*modes)->Phi);
     PZ_FREE(c, modes);
 }
@@ -75,6 +78,23 @@ static void rd_sparse_mm(const pz_sparse *A, const pz_mat *X, pz_mat *Y)
 {
     for (int j = 0; j < X->n; j++)
         rd_sparse_mv(A, &PZ_AT(X, 0, j), &PZ_AT(Y, 0, j));
+}
+
+/* y = |A| |x| (entrywise absolute values; symmetric lower CSC): with it
+ * the rounding error of computing A x is bounded by about eps |A| |x|. */
+static void rd_sparse_absmv(const pz_sparse *A, const double *x, double *y)
+{
+    memset(y, 0, (size_t)A->n * sizeof *y);
+    for (int j = 0; j < A->n; j++) {
+        double xj = fabs(x[j]), yj = 0.0;
+        for (int64_t p = A->p[j]; p < A->p[j + 1]; p++) {
+            int64_t i = A->i[p];
+            double a = fabs(A->x[p]);
+            y[i] += a * xj;
+            if (i != j) yj += a * fabs(x[i]);
+        }
+        y[j] += yj;
+    }
 }
 
 /* 1-norm of a symmetric lower CSC (max column sum of |a_ij| over the full
@@ -256,7 +276,7 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
     long nb = 0, cnt = 0;
     rd_factor *F = NULL;
     pz_mat *Phi = NULL, *KPhi = NULL, *MPhi = NULL, *V = NULL, *T = NULL;
-    double *lam = NULL, *lrun = NULL;
+    double *lam = NULL, *lrun = NULL, *ak = NULL, *am = NULL;
     rd_modes *R = NULL;
     int *keep = NULL;
 
@@ -503,6 +523,13 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
     }
     st = pz_mat_new(c, n, r, &R->Phi);
     if (st != PZ_OK) goto done;
+    R->resid_floor = (double *)pz_malloc(c, (size_t)r, sizeof(double));
+    ak = (double *)pz_malloc(c, (size_t)n, sizeof *ak);
+    am = (double *)pz_malloc(c, (size_t)n, sizeof *am);
+    if (R->resid_floor == NULL || ak == NULL || am == NULL) {
+        st = PZ_ERR_NOMEM;
+        goto done;
+    }
     knorm = rd_sparse_norm1(c, K);
     mnorm = rd_sparse_norm1(c, M);
     if (knorm < 0.0 || mnorm < 0.0) { st = PZ_ERR_NOMEM; goto done; }
@@ -512,21 +539,30 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         double *phi = &PZ_AT(R->Phi, 0, k);
         const double *src = &PZ_AT(Phi, 0, j), *kp = &PZ_AT(KPhi, 0, j),
                      *mp = &PZ_AT(MPhi, 0, j);
+        double fl = 0.0, den;
         for (int i = 0; i < n; i++)
             if (fabs(src[i]) > amax) { amax = fabs(src[i]); imax = i; }
         sg = src[imax] < 0.0 ? -1.0 : 1.0;
+        rd_sparse_absmv(K, src, ak);
+        rd_sparse_absmv(M, src, am);
         for (int i = 0; i < n; i++) {
             double d = kp[i] - l * mp[i];          /* K phi - lambda M phi */
+            double e = ak[i] + fabs(l) * am[i];    /* its rounding scale   */
             phi[i] = sg * src[i];
             rr += d * d;
+            fl += e * e;
             nk += kp[i] * kp[i];
             nm += mp[i] * mp[i];
             np += src[i] * src[i];
         }
         if (fabs(l) <= RD_RIGID_RTOL * rmax)     /* backward error         */
-            R->resid[k] = sqrt(rr) / ((knorm + fabs(l) * mnorm) * sqrt(np));
+            den = (knorm + fabs(l) * mnorm) * sqrt(np);
         else
-            R->resid[k] = sqrt(rr) / (sqrt(nk) + fabs(l) * sqrt(nm));
+            den = sqrt(nk) + fabs(l) * sqrt(nm);
+        R->resid[k] = sqrt(rr) / den;
+        /* the residual cannot be resolved below the rounding error of
+         * computing it, about eps || |K| |phi| + |lambda| |M| |phi| || */
+        R->resid_floor[k] = RD_FLOOR_FACTOR * DBL_EPSILON * sqrt(fl) / den;
         R->number[k] = j + 1;
         R->lambda[k] = l;
         R->freq_hz[k] = sqrt(l > 0.0 ? l : 0.0) / (2.0 * M_PI);
@@ -550,13 +586,16 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         pz_mat_free(c, &G);
         if (st != PZ_OK) goto done;
     }
-    if (!(R->max_resid <= o->tol)) {
-        int kw = 0;
-        for (int k = 0; k < r; k++) if (R->resid[k] > R->resid[kw]) kw = k;
-        st = PZ_ERROR(c, PZ_ERR_NUMERIC, "mode %d (%g Hz): relative residual"
-                      " %.3g exceeds tol %.3g", R->number[kw],
-                      R->freq_hz[kw], R->resid[kw], o->tol);
-        goto done;
+    for (int k = 0; k < r; k++) {
+        double lim = o->tol > R->resid_floor[k] ? o->tol : R->resid_floor[k];
+        if (R->resid_floor[k] > R->max_floor) R->max_floor = R->resid_floor[k];
+        if (!(R->resid[k] <= lim)) {
+            st = PZ_ERROR(c, PZ_ERR_NUMERIC, "mode %d (%g Hz): relative"
+                          " residual %.3g exceeds tol %.3g (and its rounding"
+                          " floor %.3g)", R->number[k], R->freq_hz[k],
+                          R->resid[k], o->tol, R->resid_floor[k]);
+            goto done;
+        }
     }
     if (!(R->orth <= o->tol)) {
         st = PZ_ERROR(c, PZ_ERR_NUMERIC, "the modes are not M-orthonormal:"
@@ -578,6 +617,8 @@ done:
     pz_free(c, lam);
     pz_free(c, lrun);
     pz_free(c, keep);
+    pz_free(c, ak);
+    pz_free(c, am);
     rd_modes_free(c, &R);
     return st;
 }
@@ -653,10 +694,11 @@ int rd_modes_subset(pz_ctx *c, const rd_modes *all, const rd_modes_opts *o,
     R->lambda = (double *)pz_malloc(c, (size_t)r, sizeof(double));
     R->freq_hz = (double *)pz_malloc(c, (size_t)r, sizeof(double));
     R->resid = (double *)pz_malloc(c, (size_t)r, sizeof(double));
+    R->resid_floor = (double *)pz_malloc(c, (size_t)r, sizeof(double));
     R->Phi = NULL;
     R->nfound = r;
     if (R->number == NULL || R->lambda == NULL || R->freq_hz == NULL ||
-        R->resid == NULL) {
+        R->resid == NULL || R->resid_floor == NULL) {
         st = PZ_ERR_NOMEM;
         goto done;
     }
@@ -671,6 +713,7 @@ int rd_modes_subset(pz_ctx *c, const rd_modes *all, const rd_modes_opts *o,
         R->lambda[k] = all->lambda[j];
         R->freq_hz[k] = all->freq_hz[j];
         R->resid[k] = all->resid[j];
+        R->resid_floor[k] = all->resid_floor ? all->resid_floor[j] : 0.0;
         if (R->resid[k] > R->max_resid) R->max_resid = R->resid[k];
         memcpy(&PZ_AT(R->Phi, 0, k), &PZ_AT(all->Phi, 0, j),
                (size_t)n * sizeof(double));
@@ -685,6 +728,7 @@ done:
         pz_free(c, R->lambda);
         pz_free(c, R->freq_hz);
         pz_free(c, R->resid);
+        pz_free(c, R->resid_floor);
         pz_mat_free(c, &R->Phi);
         pz_free(c, R);
     }

@@ -20,7 +20,11 @@
  *      (for a rigid-body mode, whose K phi is rounding noise, the backward
  *      error ||K phi - lambda M phi|| / ((||K||_1 + |lambda| ||M||_1)
  *      ||phi||)), and M-orthonormality max |Phi' M Phi - I|; either beyond
- *      opts.tol is PZ_ERR_NUMERIC.
+ *      opts.tol is PZ_ERR_NUMERIC -- a residual is judged against the
+ *      larger of tol and its own rounding floor, 16 eps || |K||phi| +
+ *      |lambda| |M||phi| || over the same denominator (the error of
+ *      evaluating K phi - lambda M phi at all: it grows with the mesh's
+ *      conditioning, 1.4e-6 measured on a 4e5-DOF shell panel).
  * Before the checks, one step of inverse iteration on every vector and a
  * last Rayleigh-Ritz polish the vectors (Spectra's test bounds the residual
  * of the shift-inverted operator, which the high modes' stiffness amplifies
@@ -89,7 +93,11 @@ typedef struct rd_modes {
     double *freq_hz;         /* r frequencies sqrt(max(lambda, 0)) / 2 pi, Hz */
     pz_mat *Phi;             /* n x r mass-normalized shapes (Phi_m of 1.4)  */
     double *resid;           /* r relative residuals (see above)             */
+    double *resid_floor;     /* r rounding floors of those residuals:
+                                16 eps || |K||phi| + |lambda| |M||phi| || over
+                                the same denominator                        */
     double max_resid;        /* largest of resid                             */
+    double max_floor;        /* largest of resid_floor                       */
     double orth;             /* max |Phi' M Phi - I|                          */
     int nrigid;              /* modes with |lambda| <= 1e-12 max K_jj/M_jj    */
     double sigma;            /* the shift used, rad^2/s^2                    */
