@@ -528,6 +528,7 @@ int rd_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     if (st == PZ_OK) st = pz_ymap_set_str(c, man, "data.static_correction.from",
                                           is_free ? "K - sigma M" : "K");
     if (st == PZ_OK) st = pz_ymap_set_real(c, man, "data.checks.max_residual", md->max_resid);
+    if (st == PZ_OK) st = pz_ymap_set_real(c, man, "data.checks.residual_floor", md->max_floor);
     if (st == PZ_OK) st = pz_ymap_set_real(c, man, "data.checks.orthonormality", md->orth);
     if (st == PZ_OK) st = pz_ymap_set_int(c, man, "data.checks.inertia_count", md->count_below);
     if (st == PZ_OK) st = pz_ymap_set_real(c, man, "data.checks.count_shift", md->count_shift);
