@@ -48,8 +48,13 @@ if(PIEZOSHELL_FUZZ)
             "(CC=clang cmake -S . -B build-fuzz -DPIEZOSHELL_FUZZ=ON; "
             "scripts/fuzz.sh does this); this is ${CMAKE_C_COMPILER_ID}")
   endif()
+  # PIEZOSHELL_FUZZ_FLAGS: more flags after these, e.g.
+  # -fno-sanitize=nonnull-attribute to fuzz past an open bug only UBSan sees
+  set(PIEZOSHELL_FUZZ_FLAGS "" CACHE STRING
+      "extra compile flags of the fuzz build, after the sanitizer flags")
+  separate_arguments(_extra UNIX_COMMAND "${PIEZOSHELL_FUZZ_FLAGS}")
   set(_san -fsanitize=address,undefined -fno-sanitize-recover=undefined
-           -fno-omit-frame-pointer -g)
+           -fno-omit-frame-pointer -g ${_extra})
   # coverage for the fuzzer and the sanitizers in the libraries it drives
   foreach(lib IN LISTS PZ_FUZZ_LIBS)
     target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link ${_san})
