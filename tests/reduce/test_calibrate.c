@@ -260,6 +260,106 @@ static void test_bad_inputs(void **state)
     }
 }
 
+/* ---- long: a geometry number, and the funnel ----------------------- */
+
+/* The plate's length Lx (a .geo number: every evaluation with a new Lx
+ * re-meshes) from 0.36 m back to 0.30 m, the target the first frequency
+ * of the default mesh.  Re-meshing makes f(Lx) slightly rough, so the
+ * fit ends at a least-squares minimum near the exact value: within 0.5%. */
+static void test_recovers_geometry(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    pz_case *cs = NULL;
+    rd_cal_problem *pb = NULL;
+    rd_cal_result *res = NULL;
+    double f[4];
+    char cal[512];
+    const char *extra[2];
+    int st;
+    if (!have_gmsh()) skip();
+    truth(c, f);
+    snprintf(cal, sizeof cal,
+             "calibrate={parameters: [{key: geometry.Lx, min: 0.2, "
+             "max: 0.4}], targets: [%.17g], tol: 1e-7}", f[0]);
+    extra[0] = cal;
+    extra[1] = "geometry.Lx=0.36";                  /* +20% */
+    assert_int_equal(load(c, extra, 2, &cs), PZ_OK);
+    assert_int_equal(rd_cal_problem_read(c, cs, &pb), PZ_OK);
+    assert_true(pb->p[0].geometry);
+    st = rd_calibrate(c, cs, pb, pz_test_tmpdir("geo"), &res);
+    assert_true(st == PZ_OK || st == PZ_WARNING);
+    pz_ctx_clear(c);
+    printf("# plate Lx: %.9g (err %.2e), %d iterations, %d evaluations, "
+           "%d meshes\n", res->value[0], res->value[0] / 0.30 - 1,
+           res->iterations, res->evaluations, res->remeshes);
+    assert_close(res->value[0], 0.30, 5e-3, 0);
+    assert_close(res->freq[0], f[0], 1e-4, 0);
+    assert_true(res->remeshes > 2);
+    rd_cal_result_free(c, &res);
+    rd_cal_problem_free(c, &pb);
+    pz_case_free(c, &cs);
+}
+
+/* The funnel toward the paper's 9.573, 23.333, 31.439 Hz (issue 4: each
+ * within 2%).  The bolts hold the rim laterally and in rotation and are
+ * compliant axially (supports.bolts.spring.2): the axial mode of the
+ * funnel on its mounts is the 31 Hz mode; wall modulus and thickness set
+ * the 9.6 Hz mode and the pair near 23 Hz.  The four bolts keep the pair
+ * degenerate (a square pattern), so the model holds FOUR modes below
+ * 35 Hz: 1, the pair 2-3, and 4 -- the targets are matched to modes 1, 2
+ * and 4 (calibrate.modes), and the count is asserted, not hidden. */
+static void test_funnel(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    pz_case *cs = NULL;
+    rd_cal_problem *pb = NULL;
+    rd_cal_result *res = NULL;
+    const double t[3] = {9.573, 23.333, 31.439};    /* the paper */
+    const char *ov[] = {
+        "supports.bolts.fix=[ux, uy, rx, ry, rz]",
+        "supports.bolts.spring=[0, 0, 1.0e6, 0, 0, 0]",
+        "calibrate={parameters: ["
+        "{key: materials.gfrp.E, min: 1.0e10, max: 4.0e10, scale: log}, "
+        "{key: sections.wall.layers.0.thickness, min: 2.0e-3, max: 8.0e-3, "
+        "scale: log}, "
+        "{key: supports.bolts.spring.2, min: 1.0e4, max: 1.0e9, scale: log}"
+        "], targets: [9.573, 23.333, 31.439], modes: [1, 2, 4], "
+        "max_iter: 20, tol: 1e-5}"};
+    long below = 0;
+    int st, i;
+    if (!have_gmsh()) skip();
+    st = pz_case_load(c, pz_test_src("meshes/funnel/funnel.yaml"), ov, 3,
+                      &cs);
+    if (st == PZ_OK) st = pz_case_check(c, cs, registry());
+    assert_true(st >= 0);
+    pz_ctx_clear(c);
+    assert_int_equal(rd_cal_problem_read(c, cs, &pb), PZ_OK);
+    st = rd_calibrate(c, cs, pb, pz_test_tmpdir("funnel"), &res);
+    assert_int_equal(st, PZ_OK);
+    printf("# funnel: E %.6g Pa, h %.6g m, kz %.6g N/m; f = %.4f %.4f "
+           "%.4f %.4f %.4f Hz; %d iterations, %d evaluations\n",
+           res->value[0], res->value[1], res->value[2], res->spectrum[0],
+           res->spectrum[1], res->spectrum[2], res->spectrum[3],
+           res->spectrum[4], res->iterations, res->evaluations);
+    for (i = 0; i < 3; i++) assert_close(res->freq[i], t[i], 0.02, 0);
+    assert_close(res->spectrum[2], res->spectrum[1], 0.01, 0); /* the pair */
+    assert_true(res->spectrum[4] > 35.0);
+    /* exactly four below 35 Hz, by inertia at the fitted values */
+    {
+        const char *keys[3];
+        for (i = 0; i < 3; i++) keys[i] = pb->p[i].key;
+        assert_int_equal(rd_calibrate_frequencies(c, cs, 3, keys,
+                                                  res->value, 5,
+                                                  pz_test_tmpdir("f5"),
+                                                  res->spectrum), PZ_OK);
+    }
+    for (i = 0; i < 5; i++) below += res->spectrum[i] < 35.0;
+    assert_int_equal(below, 4);
+    rd_cal_result_free(c, &res);
+    rd_cal_problem_free(c, &pb);
+    pz_case_free(c, &cs);
+}
+
 static int teardown_all(void **state)
 {
     (void)state;
@@ -267,8 +367,17 @@ static int teardown_all(void **state)
     return 0;
 }
 
-int main(void)
+/* No argument: the plate tests (fast).  "long": the geometry number and
+ * the funnel (tests/reduce/tests.cmake registers reduce.calibrate_long). */
+int main(int argc, char **argv)
 {
+    const struct CMUnitTest long_tests[] = {
+        cmocka_unit_test_setup_teardown(test_recovers_geometry,
+                                        pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_funnel, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+    };
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_recovers_known_parameters,
                                         pz_test_ctx_setup,
@@ -279,5 +388,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_bad_inputs, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
     };
+    if (argc > 1 && strcmp(argv[1], "long") == 0)
+        return cmocka_run_group_tests(long_tests, NULL, teardown_all);
     return cmocka_run_group_tests(tests, NULL, teardown_all);
 }
