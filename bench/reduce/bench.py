@@ -144,6 +144,8 @@ def main():
     ap.add_argument("--out-append", action="store_true",
                     help="add the rows to those of an earlier run (results.json)")
     ap.add_argument("--tol", type=float, default=1e-10)
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="runs of each solver, interleaved; the fastest is kept")
     ap.add_argument("--free", action="store_true",
                     help="free panel (6 rigid-body modes, exact degenerate pairs)")
     a = ap.parse_args()
@@ -174,18 +176,31 @@ def main():
         size_km = os.path.getsize(kp) + os.path.getsize(mp)
         for k in a.k:
             load = os.getloadavg()[0]
-            out, wall = run_measured(wrap_rss([exe, kp, mp, str(k), "0", "1e-6",
-                                               "1" if a.free else "0"]), env)
-            ours = last_json(out)
+            best = None
+            best_sc = None
+            for rep in range(a.repeat):         # interleaved, minimum kept
+                out, wall = run_measured(wrap_rss([exe, kp, mp, str(k), "0", "1e-6",
+                                                   "1" if a.free else "0"]), env)
+                o1 = last_json(out)
+                if best is None or o1["t_total"] < best["t_total"]:
+                    best = o1
+                if not a.no_scipy:
+                    out, wall = run_measured(wrap_rss([sys.executable, os.path.abspath(__file__),
+                                                       "--scipy-worker", kp, mp, str(k),
+                                                       repr(o1["sigma"]), repr(a.tol)]), env)
+                    s1 = last_json(out)
+                    if best_sc is None or s1["t_total"] < best_sc["t_total"]:
+                        best_sc = s1
+            ours = best
             sigma = ours["sigma"]
             # bytes of K, M (CSC: 12 bytes per stored entry, lower triangle)
             # and of the supernodal factor (8 per value plus the indices)
             mem_kmf = (12 * (ours["nnz_K"] + ours["nnz_M"]) +
                        8.5 * ours["factor_nnz"]) / 2**20
             row = {"model": name, "n": ours["n"], "k": k, "kept": len(ours["freq_hz"]),
-                   "load": load,
+                   "load": load, "repeat": a.repeat,
                    "nruns": ours["nruns"],
-                   "ours_t": ours["t_total"], "ours_wall": wall,
+                   "ours_t": ours["t_total"],
                    "ours_eig_t": ours["t_factor"] + ours["t_lanczos"],
                    "t_inertia": ours["t_inertia"],
                    "t_solve": ours.get("t_solve", 0.0),
@@ -193,12 +208,9 @@ def main():
                    "ours_res": ours["max_resid"], "nops": ours["nops"],
                    "kmf_mb": mem_kmf, "sigma": sigma,
                    "f_ours": ours["freq_hz"]}
-            if not a.no_scipy:
-                out, wall = run_measured(wrap_rss([sys.executable, os.path.abspath(__file__),
-                                                   "--scipy-worker", kp, mp, str(k),
-                                                   repr(sigma), repr(a.tol)]), env)
-                sc = last_json(out)
+            if best_sc is not None:
                 import math
+                sc = best_sc
                 row.update({"scipy_t": sc["t_total"],
                             "scipy_rss": sc["child_maxrss_kb"] / 1024,
                             "scipy_res": max(sc["resid"]),
@@ -237,16 +249,17 @@ def write_md(path, rows):
              "and the Cholesky factor. 'load': the 1-minute load average "
              "when the row started (other engineers share the 2 cores: "
              "absolute times vary by 2x between rows; the ratio is taken "
-             "run after run). 'kept' > k: a degenerate partner of the k-th "
+             "run after run; with 'repeat' > 1 each solver ran that many times, "
+             "interleaved, and the fastest run is shown). 'kept' > k: a degenerate partner of the k-th "
              "mode kept too.", "",
-             "| model | DOF | load | k (kept) | ours total s | ours eig s | of which solves s | inertia s | scipy s "
+             "| model | DOF | load | runs | k (kept) | ours total s | ours eig s | of which solves s | inertia s | scipy s "
              "| ratio scipy/ours | ours RSS MB | K+M+L MB | scipy RSS MB "
              "| ours residual | scipy residual | max rel. freq. diff |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         sc = "scipy_t" in r
-        lines.append("| {} | {} | {:.1f} | {} ({}) | {:.2f} | {:.2f} | {} | {:.2f} | {} | {} | {:.0f} | {:.0f} | {} | {:.1e} | {} | {} |".format(
-            r["model"], r["n"], r.get("load", 0.0), r["k"], r.get("kept", r["k"]), r["ours_t"], r["ours_eig_t"],
+        lines.append("| {} | {} | {:.1f} | {} | {} ({}) | {:.2f} | {:.2f} | {} | {:.2f} | {} | {} | {:.0f} | {:.0f} | {} | {:.1e} | {} | {} |".format(
+            r["model"], r["n"], r.get("load", 0.0), r.get("repeat", 1), r["k"], r.get("kept", r["k"]), r["ours_t"], r["ours_eig_t"],
             f"{r['t_solve']:.2f}" if r.get("t_solve") else "-", r["t_inertia"],
             f"{r['scipy_t']:.2f}" if sc else "-",
             f"{r['scipy_t'] / r['ours_t']:.1f}" if sc else "-",
@@ -254,10 +267,19 @@ def write_md(path, rows):
             f"{r['scipy_rss']:.0f}" if sc else "-", r["ours_res"],
             f"{r['scipy_res']:.1e}" if sc else "-",
             f"{r['fdiff']:.1e}" if sc else "-"))
-    lines += ["", "Not yet measured: the funnel refined to 1e5 / 4e5 DOF (fe "
-              "exports), and the block shift-invert method for the 0.6x "
+    lines += ["", "Targets of issue 4 and where this stands: 7x faster than "
+              "scipy's eigsh -- not reached with single-vector Lanczos (2-3x "
+              "here, where scipy itself is twice as fast as in the issue's "
+              "measurement); the solves are most of the time, so the next "
+              "step is the block shift-invert method with CHOLMOD's "
+              "multiple-right-hand-side solves, also needed for the 0.6x "
               "(k = 20) / 0.5x (k = 50) targets against single-vector "
-              "Spectra + CHOLMOD at 4e5 DOF: a later step.", ""]
+              "Spectra + CHOLMOD at 4e5 DOF. Peak memory within 2x of "
+              "K + M + L: yes at k = 20 (1.7x at 1e5 DOF), not at k = 50 "
+              "(2.6x: the n x 101 Lanczos basis and the vectors). scipy was "
+              "not run at 4e5 DOF (the issue measured 15 GB; the machine is "
+              "shared). Not yet measured: the funnel refined to 1e5 / 4e5 "
+              "DOF (fe exports).", ""]
     with open(path, "w") as f:
         f.write("\n".join(lines))
 
