@@ -268,14 +268,14 @@ def write_md(path, rows):
             f"{r['scipy_res']:.1e}" if sc else "-",
             f"{r['fdiff']:.1e}" if sc else "-"))
     lines += ["", "Targets of issue 4 and where this stands: 7x faster than "
-              "scipy's eigsh -- not reached with single-vector Lanczos (2-3x "
+              "scipy's eigsh -- not reached with single-vector Lanczos (1.7-2.8x at 1e5 DOF "
               "here, where scipy itself is twice as fast as in the issue's "
               "measurement); the solves are most of the time, so the next "
               "step is the block shift-invert method with CHOLMOD's "
               "multiple-right-hand-side solves, also needed for the 0.6x "
               "(k = 20) / 0.5x (k = 50) targets against single-vector "
               "Spectra + CHOLMOD at 4e5 DOF. Peak memory within 2x of "
-              "K + M + L: yes at k = 20 (1.7x at 1e5 DOF), not at k = 50 "
+              "K + M + L: yes at k = 20 (1.7x at 1e5 DOF, 2.0x at 4e5), not at k = 50 "
               "(2.6x: the n x 101 Lanczos basis and the vectors). scipy was "
               "not run at 4e5 DOF (the issue measured 15 GB; the machine is "
               "shared). Not yet measured: the funnel refined to 1e5 / 4e5 "
