@@ -20,6 +20,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -112,6 +113,7 @@ typedef struct parser {
     size_t nmem, capm;
     member *mem;
     int seen_format, seen_nodes, seen_elements;
+    int binary;            /* MSH 4.1 binary (native little-endian) */
 } parser;
 
 /* Errors of the parser are reported as from fe_mesh_read. */
@@ -241,10 +243,24 @@ static int parse_format(parser *ps)
                         "%s:%d: MSH version %g is not supported (use 4.1 or "
                         "2.2: gmsh -format msh41 or msh22)", ps->name,
                         ps->line, ver);
-    if (ftype != 0)
-        return MERR(ps->c,
-                        "%s:%d: binary MSH is not supported (write ASCII: "
-                        "gmsh -bin 0)", ps->name, ps->line);
+    if (ftype != 0) {
+        int one;
+        if (ps->version != 41 || dsize != 8)
+            return MERR(ps->c, "%s:%d: binary MSH is read in version 4.1 "
+                        "with 8-byte sizes only (write ASCII: gmsh "
+                        "-format msh41)", ps->name, ps->line);
+        if (ps->end - ps->p < 4)
+            return MERR(ps->c, "%s:%d: truncated binary $MeshFormat",
+                        ps->name, ps->line);
+        memcpy(&one, ps->p, sizeof(one));
+        if (one != 1)
+            return MERR(ps->c, "%s:%d: binary MSH of another byte order "
+                        "(the endianness word is %d, not 1)", ps->name,
+                        ps->line, one);
+        ps->p += 4;
+        if (ps->p < ps->end && *ps->p == '\n') ps->p++;
+        ps->binary = 1;
+    }
     ps->seen_format = 1;
     return expect_end(ps, "MeshFormat");
 }
@@ -324,7 +340,8 @@ static int parse_entities(parser *ps)
             for (j = 0; j < (d == 0 ? 3 : 6); j++)
                 if (tok_real(&s, &x) < 0)
                     return perr(ps, "bad entity bounding box: ", l);
-            if (tok_int(&s, &np) != 0 || np < 0)
+            if (tok_int(&s, &np) != 0 || np < 0 ||
+                (size_t)np > strlen(s) / 2)
                 return perr(ps, "bad physical tag count in entity: ", l);
             st = grow(ps->c, (void **)&ps->ent, &ps->capent, ps->nent + 1,
                       sizeof(entphys));
@@ -470,9 +487,10 @@ static int add_member(parser *ps, int e, int dim, int tag)
     return PZ_OK;
 }
 
-/* Append an element whose node tags follow in s. */
-static int add_elem(parser *ps, int type, int64_t tag, int ent,
-                    const char *s)
+/* Append an element with node tags nt (fe_elem_nnodes(type) of them), or,
+ * when nt is NULL, with the tags that follow in s. */
+static int add_elem_tags(parser *ps, int type, int64_t tag, int ent,
+                         const char *s, const int64_t *ntg)
 {
     int nv = fe_elem_nnodes(type), j, st;
     char item[96];
@@ -495,13 +513,15 @@ static int add_elem(parser *ps, int type, int64_t tag, int ent,
     if (st) return st;
     for (j = 0; j < nv; j++) {
         int64_t nt;
-        if (tok_i64(&s, &nt) != 0 || nt <= 0) {
+        if (ntg != NULL) nt = ntg[j];
+        else if (tok_i64(&s, &nt) != 0) nt = 0;
+        if (nt <= 0) {
             snprintf(item, sizeof(item), "%lld", (long long)tag);
             return perr(ps, "missing or bad node tag in element ", item);
         }
         ps->enode_tag[ps->nen + (size_t)j] = nt;
     }
-    if (!at_end(s)) {
+    if (ntg == NULL && !at_end(s)) {
         snprintf(item, sizeof(item), "%lld (more nodes than its type has)",
                  (long long)tag);
         return perr(ps, "trailing text in element ", item);
@@ -515,6 +535,222 @@ static int add_elem(parser *ps, int type, int64_t tag, int ent,
     ps->eptr[ps->ne + 1] = (int)ps->nen;
     ps->ne++;
     return PZ_OK;
+}
+
+static int add_elem(parser *ps, int type, int64_t tag, int ent,
+                    const char *s)
+{
+    return add_elem_tags(ps, type, tag, ent, s, NULL);
+}
+
+/* ---- MSH 4.1 binary -------------------------------------------------- */
+
+/* Read n bytes at the cursor; "name: byte OFFSET (binary $sect): ..." on
+ * truncation. */
+static int bin_read(parser *ps, void *dst, size_t n, const char *sect)
+{
+    if ((size_t)(ps->end - ps->p) < n)
+        return MERR(ps->c, "%s: byte %ld (binary $%s): truncated file",
+                    ps->name, (long)(ps->p - ps->buf), sect);
+    memcpy(dst, ps->p, n);
+    ps->p += n;
+    return PZ_OK;
+}
+
+static int bin_size(parser *ps, size_t *v, const char *sect)
+{
+    uint64_t x = 0;
+    int st = bin_read(ps, &x, 8, sect);
+    if (st) return st;
+    if (x > (uint64_t)1 << 40)
+        return MERR(ps->c, "%s: byte %ld (binary $%s): count %llu is not "
+                    "plausible", ps->name, (long)(ps->p - ps->buf - 8), sect,
+                    (unsigned long long)x);
+    *v = (size_t)x;
+    return PZ_OK;
+}
+
+/* A count of items of at least item bytes each, which must fit in the
+ * bytes left (a forged count cannot make the reader allocate). */
+static int bin_count(parser *ps, size_t *v, size_t item, const char *sect)
+{
+    int st = bin_size(ps, v, sect);
+    if (st) return st;
+    if (*v > (size_t)(ps->end - ps->p) / item)
+        return MERR(ps->c, "%s: byte %ld (binary $%s): count %zu exceeds "
+                    "what is left of the file (truncated or corrupt)",
+                    ps->name, (long)(ps->p - ps->buf - 8), sect, *v);
+    return PZ_OK;
+}
+
+static int bin_int(parser *ps, int *v, const char *sect)
+{
+    int32_t x = 0;
+    int st = bin_read(ps, &x, 4, sect);
+    *v = x;
+    return st;
+}
+
+/* After the binary data: an optional newline, then "$End<sect>". */
+static int bin_end(parser *ps, const char *sect)
+{
+    if (ps->p < ps->end && *ps->p == '\n') ps->p++;
+    return expect_end(ps, sect);
+}
+
+static int parse_entities_bin(parser *ps)
+{
+    size_t cnt[4], k, j, nb;
+    int d, st;
+    for (d = 0; d < 4; d++)
+        if ((st = bin_count(ps, &cnt[d], 36, "Entities")) != 0) return st;
+    for (d = 0; d < 4; d++)
+        for (k = 0; k < cnt[d]; k++) {
+            int tag;
+            double box[6];
+            size_t np;
+            entphys *ep;
+            if ((st = bin_int(ps, &tag, "Entities")) != 0) return st;
+            if ((st = bin_read(ps, box, (d == 0 ? 3 : 6) * sizeof(double),
+                               "Entities")) != 0) return st;
+            if ((st = bin_count(ps, &np, 4, "Entities")) != 0) return st;
+            st = grow(ps->c, (void **)&ps->ent, &ps->capent, ps->nent + 1,
+                      sizeof(entphys));
+            if (st) return st;
+            ep = &ps->ent[ps->nent];
+            ep->dim = d;
+            ep->tag = tag;
+            ep->n = 0;
+            ep->phys = (int *)pz_malloc(ps->c, np + 1, sizeof(int));
+            if (ep->phys == NULL) return PZ_ERR_NOMEM;
+            ps->nent++;
+            for (j = 0; j < np; j++) {
+                int pt;
+                if ((st = bin_int(ps, &pt, "Entities")) != 0) return st;
+                ep->phys[ep->n++] = pt < 0 ? -pt : pt;
+            }
+            if (d > 0) {                      /* bounding entities */
+                if ((st = bin_count(ps, &nb, 4, "Entities")) != 0) return st;
+                for (j = 0; j < nb; j++) {
+                    int bt;
+                    if ((st = bin_int(ps, &bt, "Entities")) != 0) return st;
+                }
+            }
+        }
+    return bin_end(ps, "Entities");
+}
+
+static int parse_nodes_bin(parser *ps)
+{
+    size_t nb, ntot, mn, mx, b, k, done = 0;
+    int st;
+    if (ps->seen_nodes) return perr(ps, "second $Nodes section", NULL);
+    ps->seen_nodes = 1;
+    if ((st = bin_count(ps, &nb, 20, "Nodes")) != 0 ||
+        (st = bin_size(ps, &ntot, "Nodes")) != 0 ||
+        (st = bin_size(ps, &mn, "Nodes")) != 0 ||
+        (st = bin_size(ps, &mx, "Nodes")) != 0)
+        return st;
+    for (b = 0; b < nb; b++) {
+        int edim, etag, par;
+        size_t nin, first = ps->nn;
+        if ((st = bin_int(ps, &edim, "Nodes")) != 0 ||
+            (st = bin_int(ps, &etag, "Nodes")) != 0 ||
+            (st = bin_int(ps, &par, "Nodes")) != 0 ||
+            (st = bin_count(ps, &nin, 32, "Nodes")) != 0)
+            return st;
+        if (edim < 0 || edim > 3)
+            return MERR(ps->c, "%s: byte %ld (binary $Nodes): bad entity "
+                        "dimension %d", ps->name, (long)(ps->p - ps->buf),
+                        edim);
+        for (k = 0; k < nin; k++) {
+            uint64_t tag;
+            double zero[3] = {0, 0, 0};
+            if ((st = bin_read(ps, &tag, 8, "Nodes")) != 0) return st;
+            if (tag == 0 || tag > (uint64_t)INT64_MAX)
+                return MERR(ps->c, "%s: byte %ld (binary $Nodes): bad node "
+                            "tag %llu", ps->name, (long)(ps->p - ps->buf - 8),
+                            (unsigned long long)tag);
+            if ((st = add_node(ps, (int64_t)tag, zero)) != 0) return st;
+            ps->nline[ps->nn - 1] = 0;
+        }
+        for (k = 0; k < nin; k++) {
+            double x[6];
+            int nx = 3 + (par ? edim : 0), q;
+            if ((st = bin_read(ps, x, (size_t)nx * sizeof(double), "Nodes")))
+                return st;
+            for (q = 0; q < 3; q++)
+                if (!isfinite(x[q]))
+                    return MERR(ps->c, "%s: byte %ld (binary $Nodes): node "
+                                "%lld: coordinate is NaN or infinite",
+                                ps->name, (long)(ps->p - ps->buf),
+                                (long long)ps->ntag[first + k]);
+            memcpy(ps->xyz + 3 * (first + k), x, 3 * sizeof(double));
+        }
+        done += nin;
+    }
+    if (done != ntot)
+        return MERR(ps->c, "%s: binary $Nodes header announces %zu nodes, "
+                    "the blocks hold %zu", ps->name, ntot, done);
+    return bin_end(ps, "Nodes");
+}
+
+static const entphys *find_entity(const parser *ps, int dim, int tag);
+
+static int parse_elements_bin(parser *ps)
+{
+    size_t nb, ntot, mn, mx, b, k, done = 0;
+    int st;
+    if (ps->seen_elements) return perr(ps, "second $Elements section", NULL);
+    ps->seen_elements = 1;
+    if ((st = bin_count(ps, &nb, 20, "Elements")) != 0 ||
+        (st = bin_size(ps, &ntot, "Elements")) != 0 ||
+        (st = bin_size(ps, &mn, "Elements")) != 0 ||
+        (st = bin_size(ps, &mx, "Elements")) != 0)
+        return st;
+    for (b = 0; b < nb; b++) {
+        int edim, etag, type, nv, j;
+        size_t nin;
+        const entphys *ep;
+        if ((st = bin_int(ps, &edim, "Elements")) != 0 ||
+            (st = bin_int(ps, &etag, "Elements")) != 0 ||
+            (st = bin_int(ps, &type, "Elements")) != 0 ||
+            (st = bin_count(ps, &nin, 16, "Elements")) != 0)
+            return st;
+        nv = fe_elem_nnodes(type);
+        if (nv == 0 || fe_elem_dim(type) != edim)
+            return MERR(ps->c, "%s: byte %ld (binary $Elements): "
+                        "unsupported element type %d in the block of "
+                        "entity (%d, %d) (supported: 1 line, 2 triangle, 3 "
+                        "quadrangle, 15 point)", ps->name,
+                        (long)(ps->p - ps->buf), type, edim, etag);
+        ep = find_entity(ps, edim, etag);
+        for (k = 0; k < nin; k++) {
+            uint64_t raw[5];
+            int64_t tags[4];
+            if ((st = bin_read(ps, raw, (size_t)(nv + 1) * 8, "Elements")))
+                return st;
+            for (j = 0; j < nv; j++)
+                tags[j] = raw[j + 1] > (uint64_t)INT64_MAX
+                              ? 0 : (int64_t)raw[j + 1];
+            if (raw[0] == 0 || raw[0] > (uint64_t)INT64_MAX)
+                return MERR(ps->c, "%s: byte %ld (binary $Elements): bad "
+                            "element tag", ps->name,
+                            (long)(ps->p - ps->buf));
+            st = add_elem_tags(ps, type, (int64_t)raw[0], etag, "", tags);
+            if (st) return st;
+            ps->eline[ps->ne - 1] = 0;
+            for (j = 0; ep != NULL && j < ep->n; j++) {
+                st = add_member(ps, (int)ps->ne - 1, edim, ep->phys[j]);
+                if (st) return st;
+            }
+        }
+        done += nin;
+    }
+    if (done != ntot)
+        return MERR(ps->c, "%s: binary $Elements header announces %zu "
+                    "elements, the blocks hold %zu", ps->name, ntot, done);
+    return bin_end(ps, "Elements");
 }
 
 static const entphys *find_entity(const parser *ps, int dim, int tag)
@@ -1015,14 +1251,15 @@ int fe_mesh_parse(pz_ctx *c, const char *name, const char *buf, size_t len,
             st = parse_format(&ps);
         } else if (strcmp(l, "$PhysicalNames") == 0) st = parse_physnames(&ps);
         else if (strcmp(l, "$Entities") == 0 && ps.version == 41)
-            st = parse_entities(&ps);
-        else if (strcmp(l, "$Nodes") == 0) st = parse_nodes(&ps);
+            st = ps.binary ? parse_entities_bin(&ps) : parse_entities(&ps);
+        else if (strcmp(l, "$Nodes") == 0)
+            st = ps.binary ? parse_nodes_bin(&ps) : parse_nodes(&ps);
         else if (strcmp(l, "$Elements") == 0) {
             if (!ps.seen_nodes) {
                 st = perr(&ps, "$Elements before $Nodes", NULL);
                 break;
             }
-            st = parse_elements(&ps);
+            st = ps.binary ? parse_elements_bin(&ps) : parse_elements(&ps);
         } else if (strcmp(l, "$PartitionedEntities") == 0) {
             st = perr(&ps, "partitioned meshes are not supported (save "
                       "without partitions)", NULL);

@@ -1,7 +1,7 @@
 /* test_mesh.c: the Gmsh reader (fe/src/mesh.c).
  *
- * Oracles: the same geometry meshed by gmsh in MSH 4.1 and 2.2 must give the
- * same nodes, elements and groups; hand-written files with known contents;
+ * Oracles: the same geometry meshed by gmsh in MSH 4.1, 2.2 and 4.1 binary
+ * must give the same nodes, elements and groups; hand-written files with known contents;
  * every malformed input refused with PZ_ERR_INPUT and a message naming the
  * line and the item (Gmsh reference manual, "MSH file format").
  */
@@ -24,9 +24,11 @@ static const char *gen_square(const char *dir, const char *fmt)
 {
     static char out[4096];
     char cmd[9000];
+    int bin = strcmp(fmt, "msh41bin") == 0;
     snprintf(out, sizeof(out), "%s/square_%s.msh", dir, fmt);
-    snprintf(cmd, sizeof(cmd), "gmsh -2 '%s' -format %s -o '%s' >/dev/null "
-             "2>&1", pz_test_src("tests/fe/data/square.geo"), fmt, out);
+    snprintf(cmd, sizeof(cmd), "gmsh -2 '%s' -format %s %s -o '%s' "
+             ">/dev/null 2>&1", pz_test_src("tests/fe/data/square.geo"),
+             bin ? "msh41" : fmt, bin ? "-bin" : "", out);
     if (system(cmd) != 0) fail_msg("gmsh failed: %s", cmd);
     return out;
 }
@@ -74,18 +76,43 @@ static void check_square(const fe_mesh *m)
 static void test_gmsh_41_and_22(void **state)
 {
     pz_ctx *c = (pz_ctx *)*state;
-    fe_mesh *a = NULL, *b = NULL;
+    fe_mesh *a = NULL, *b = NULL, *d = NULL;
     const char *dir;
-    char p41[4096], p22[4096];
+    char p41[4096], p22[4096], pbin[4096];
     int k;
     if (!have_gmsh()) skip();
     dir = pz_test_tmpdir("gmsh");
     snprintf(p41, sizeof(p41), "%s", gen_square(dir, "msh41"));
     snprintf(p22, sizeof(p22), "%s", gen_square(dir, "msh22"));
+    snprintf(pbin, sizeof(pbin), "%s", gen_square(dir, "msh41bin"));
     assert_int_equal(fe_mesh_read(c, p41, &a), PZ_OK);
     assert_int_equal(fe_mesh_read(c, p22, &b), PZ_OK);
+    assert_int_equal(fe_mesh_read(c, pbin, &d), PZ_OK);
     check_square(a);
     check_square(b);
+    check_square(d);
+    /* binary 4.1: the same nodes (ASCII has 16 digits), connectivity */
+    assert_int_equal(d->nnode, a->nnode);
+    assert_int_equal(d->nelem, a->nelem);
+    for (k = 0; k < 3 * a->nnode; k++)
+        assert_close(d->xyz[k], a->xyz[k], 1e-15, 1e-15);
+    for (k = 0; k < a->eptr[a->nelem]; k++)
+        assert_int_equal(d->enode[k], a->enode[k]);
+    fe_mesh_free(c, &d);
+    {   /* a binary file cut short */
+        FILE *f = fopen(pbin, "rb");
+        char *buf = (char *)malloc(1 << 20);
+        size_t n;
+        assert_non_null(f);
+        assert_non_null(buf);
+        n = fread(buf, 1, 1 << 20, f);
+        fclose(f);
+        assert_status_msg(c, fe_mesh_parse(c, "cut.msh", buf, n / 2, &d),
+                          PZ_ERR_INPUT, "cut.msh|binary|truncated");
+        assert_null(d);
+        pz_ctx_clear(c);
+        free(buf);
+    }
     assert_int_equal(a->nnode, b->nnode);
     for (k = 0; k < a->nnode; k++) {
         int j = fe_mesh_node_index(b, a->ntag[k]);
@@ -215,7 +242,8 @@ static void test_bad_inputs(void **state)
     check_bad(c, "hello\n", "bad.msh:1:|not a Gmsh mesh");
     /* versions and binary */
     check_bad22(c, "2.2 0 8", "3.0 0 8", "bad.msh:2:|version 3");
-    check_bad22(c, "2.2 0 8", "2.2 1 8", "bad.msh:2:|binary");
+    check_bad22(c, "2.2 0 8", "2.2 1 8", "bad.msh:2:|binary MSH is read in "
+                "version 4.1");
     /* unknown element type (a 6-node triangle) */
     check_bad22(c, "9 2 2 7 2 20 1000 30", "9 9 2 7 2 20 1000 30 1 2 3",
                 "bad.msh:21:|element type 9|element 9");

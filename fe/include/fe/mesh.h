@@ -1,6 +1,7 @@
 /* mesh.h: the finite-element mesh of fe -- nodes, elements, physical groups.
  *
- * Read from Gmsh MSH files (ASCII 4.1 and 2.2) or built in memory (tests,
+ * Read from Gmsh MSH files (4.1 ASCII or binary, 2.2 ASCII) or built in
+ * memory (tests,
  * generated verification meshes).  Element types are those of the shell
  * element family and its loads and supports, with Gmsh's type codes:
  *   FE_LINE2 (1) 2-node line, FE_TRI3 (2) 3-node triangle,
@@ -15,7 +16,9 @@
  * blocks of an entity do not list all the nodes of its elements.
  *
  * Errors (PZ_ERR_INPUT, message "file.msh:LINE: ..." naming the item):
- * missing or unsupported $MeshFormat (version, binary), truncated sections,
+ * missing or unsupported $MeshFormat (version; binary other than 4.1 with
+ * 8-byte sizes in this machine's byte order), truncated sections (binary
+ * sections are reported by byte offset), counts that exceed the file,
  * counts that do not match, bad numbers, NaN or infinite coordinates,
  * duplicate node or element tags, elements that reference missing nodes,
  * unknown element types, physical tags without a name, partitioned meshes.
@@ -71,7 +74,7 @@ int fe_elem_nnodes(int type);
 /* Dimension of an element type (-1 for an unsupported type). */
 int fe_elem_dim(int type);
 
-/* Read a Gmsh MSH file (4.1 or 2.2 ASCII).  Allocates *mesh (free with
+/* Read a Gmsh MSH file (4.1 ASCII or binary, 2.2 ASCII).  Allocates *mesh (free with
  * fe_mesh_free).  Returns PZ_OK, PZ_ERR_INPUT (message "path:line: ...")
  * for any fault of the file, PZ_ERR_IO when it cannot be read,
  * PZ_ERR_NOMEM. */
