@@ -423,7 +423,7 @@ done:
 static const char *kind_name(int k)
 {
     return k == CG_BLK_REAL ? "real pole" : k == CG_BLK_PAIR ? "normal pair"
-                                                             : "resonator";
+           : k == CG_BLK_CLUSTER ? "cluster" : "resonator";
 }
 
 /* Row i belongs to a resonator block. */
@@ -439,7 +439,8 @@ static int im_row_resonator(const cg_impl *im, int i)
 /* The resonator coefficient of row i (row 1: +E on x2, row 2: -E on x1). */
 static int64_t resonator_E(const cg_impl *im, int i)
 {
-    return im->qa[2 * i] != 0 ? im->qa[2 * i] : im->qa[2 * i + 1];
+    const int64_t *q = im->qa + (size_t)i * im->amax;
+    return q[0] != 0 ? q[0] : q[1];
 }
 
 /* E = hi 2^esplit + lo with 0 <= lo < 2^esplit (floor division, no
@@ -500,15 +501,13 @@ static void emit_aligned(sbuf *b, const char *acc, int sh, int first)
  * powers of two, one rounding. */
 static void emit_row(sbuf *b, const cg_impl *im, int i, const char *dv,
                      const char *x0, const char *x1, int resonator,
-                     const char *coeft)
+                     const char *coeft, int i0, int sz)
 {
-    const char *sa[2], *sg[64];
-    char gbuf[64][16];
-    int64_t qa[2];
-    int j, first, na, nb = 0, ng, F = im->F[i];
+    const char *sa[CG_MAX_BLOCK], *sg[64];
+    char gbuf[64][16], xb[CG_MAX_BLOCK][16];
+    int64_t qa[CG_MAX_BLOCK];
+    int j, first, na, nb = 0, ng, F = im->F[i], nat;
     int ny = im->ny, nu = im->nu;
-    sa[0] = x0;
-    sa[1] = x1;
     for (j = 0; j < nu && j < 64; j++) {
         snprintf(gbuf[j], sizeof gbuf[j], "du[%d]", j);
         sg[j] = gbuf[j];
@@ -518,14 +517,21 @@ static void emit_row(sbuf *b, const cg_impl *im, int i, const char *dv,
         resonator_split(im, i, &hi, &lo);
         qa[0] = hi;
         qa[1] = lo;
+        sa[0] = x0;
+        sa[1] = x1;
+        nat = 2;
     } else {
-        qa[0] = im->qa[2 * i];
-        qa[1] = im->qa[2 * i + 1];
+        for (j = 0; j < sz; j++) {
+            qa[j] = im->qa[(size_t)i * im->amax + j];
+            snprintf(xb[j], sizeof xb[j], "x[%d]", i0 + j);
+            sa[j] = xb[j];
+        }
+        nat = sz;
     }
     sb_printf(b, "    {   /* row %d: F = %d */\n", i, F);
     first = 1;
     sb_printf(b, "        int64_t aa =");
-    na = emit_terms(b, "a", i, qa, 2, sa, &first);
+    na = emit_terms(b, "a", i, qa, nat, sa, &first);
     sb_printf(b, "%s;\n", na ? "" : " 0");
     {
         /* y group: the row of b, or of bs while the internal model is held
@@ -599,41 +605,39 @@ static void emit_fixed_bodies(sbuf *ob, sbuf *ub, const cg_impl *im,
                   (long long)((int64_t)1 << (F - 1)), F, m, m, sigt, up, up);
     }
     for (k = 0; k < im->nblk; k++) {
-        int i = im->bstart[k];
-        char a0[48], a1[48], b0[48];
+        int i = im->bstart[k], sz = im->bstart[k + 1] - i, r2;
+        char a0[48], a1[48], b0[48], dv[16];
         snprintf(a0, sizeof a0, "x[%d]", i);
         snprintf(a1, sizeof a1, "x[%d]", i + 1);
-        if (im->bkind[k] == CG_BLK_REAL) {
-            sb_printf(ub, "    /* block %d: real pole, state %d */\n", k + 1, i);
-            emit_row(ub, im, i, "d0", a0, "0", 0, coeft);
-            sb_printf(ub, "    x[%d] = (%s)sat_(x[%d] + d0, XMAX, &s->status, "
-                      "%s_ST_SAT_X);\n", i, statet, i, up);
-        } else if (im->bkind[k] == CG_BLK_PAIR) {
-            sb_printf(ub, "    /* block %d: normal pair, states %d, %d */\n",
-                      k + 1, i, i + 1);
-            emit_row(ub, im, i, "d0", a0, a1, 0, coeft);
-            emit_row(ub, im, i + 1, "d1", a0, a1, 0, coeft);
-            sb_printf(ub, "    x[%d] = (%s)sat_(x[%d] + d0, XMAX, &s->status, "
-                      "%s_ST_SAT_X);\n", i, statet, i, up);
-            sb_printf(ub, "    x[%d] = (%s)sat_(x[%d] + d1, XMAX, &s->status, "
-                      "%s_ST_SAT_X);\n", i + 1, statet, i + 1, up);
+        if (im->bkind[k] != CG_BLK_RESONATOR) {
+            sb_printf(ub, "    /* block %d: %s, states %d..%d */\n", k + 1,
+                      kind_name(im->bkind[k]), i, i + sz - 1);
+            for (r2 = 0; r2 < sz; r2++) {
+                snprintf(dv, sizeof dv, "d[%d]", r2);
+                emit_row(ub, im, i + r2, dv, NULL, NULL, 0, coeft, i, sz);
+            }
+            for (r2 = 0; r2 < sz; r2++)
+                sb_printf(ub, "    x[%d] = (%s)sat_(x[%d] + d[%d], XMAX, &s->status,"
+                          "\n                     %s_ST_SAT_X);\n", i + r2,
+                          statet, i + r2, r2, up);
         } else {
             sb_printf(ub, "    /* block %d: resonator (magic circle), states "
                       "%d, %d;\n       row 2 uses the new x1 */\n", k + 1, i,
                       i + 1);
             snprintf(b0, sizeof b0, "((int64_t)x[%d] * INT64_C(%lld))", i + 1,
                      (long long)((int64_t)1 << im->esplit));
-            emit_row(ub, im, i, "d0", im->esplit ? b0 : a1, a1, 1, coeft);
-            sb_printf(ub, "    x[%d] = (%s)sat_(x[%d] + d0, XMAX, &s->status, "
-                      "%s_ST_SAT_X);\n", i, statet, i, up);
+            emit_row(ub, im, i, "d[0]", im->esplit ? b0 : a1, a1, 1, coeft, i, 2);
+            sb_printf(ub, "    x[%d] = (%s)sat_(x[%d] + d[0], XMAX, &s->status,"
+                      "\n                     %s_ST_SAT_X);\n", i, statet, i, up);
             snprintf(b0, sizeof b0, "((int64_t)x[%d] * INT64_C(%lld))", i,
                      (long long)((int64_t)1 << im->esplit));
-            emit_row(ub, im, i + 1, "d1", im->esplit ? b0 : a0, a0, 1, coeft);
-            sb_printf(ub, "    x[%d] = (%s)sat_(x[%d] + d1, XMAX, &s->status, "
-                      "%s_ST_SAT_X);\n", i + 1, statet, i + 1, up);
+            emit_row(ub, im, i + 1, "d[1]", im->esplit ? b0 : a0, a0, 1, coeft,
+                     i, 2);
+            sb_printf(ub, "    x[%d] = (%s)sat_(x[%d] + d[1], XMAX, &s->status,"
+                      "\n                     %s_ST_SAT_X);\n", i + 1, statet,
+                      i + 1, up);
         }
     }
-    sb_printf(ub, "    (void)d1;\n");
 }
 
 int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
@@ -712,6 +716,7 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
     SET("SB", "%d", fixed ? im->state_bits : 0);
     SET("XMAX", "%lld", (long long)im->xmax);
     SET("ESPLIT", "%d", fixed ? im->esplit : 0);
+    SET("AMAX", "%d", im->amax);
     SET("ACC_BOUND", "2^%.2f", im->acc_bound > 0 ? log2(im->acc_bound) : 0.0);
     SET("NVEC", "%d", nvec);
     SET("VEC_TOL", "%s", fixed ? "0.0" : isf ? "1e-5" : "1e-9");
@@ -920,12 +925,14 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
         if (fixed && im_row_resonator(im, i)) {
             int64_t hi, lo;
             resonator_split(im, i, &hi, &lo);
-            sb_printf(&b, "{%lld, %lld} /* e = %lld 2^-%d = %.10g */",
-                      (long long)hi, (long long)lo,
+            sb_printf(&b, "{%lld, %lld", (long long)hi, (long long)lo);
+            for (j = 2; j < im->amax; j++)
+                sb_printf(&b, ", 0");
+            sb_printf(&b, "} /* e = %lld 2^-%d = %.10g */",
                       (long long)resonator_E(im, i), im->fa[i],
                       ldexp((double)resonator_E(im, i), -im->fa[i]));
         } else
-            QROW(a, qa, fa, i, 2);
+            QROW(a, qa, fa, i, im->amax);
         sb_printf(&b, "%s\n", i + 1 < nz ? "," : "");
     }
     sb_printf(&b, "    },\n    /* b: y coefficients */\n    {\n");
@@ -1026,9 +1033,9 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
 
     /* ---- model.txt: the tables and vectors for independent models ---- */
     sb_printf(&b, "piezoshell-codegen-model 1\nnumeric %s\ncoef_bits %d\n"
-              "state_bits %d\nesplit %d\nnx %d\nny %d\nnu %d\nnblk %d\n",
-              numname, im->coef_bits, im->state_bits, fixed ? im->esplit : 0,
-              nz, ny, nu, im->nblk);
+              "state_bits %d\nesplit %d\namax %d\nnx %d\nny %d\nnu %d\n"
+              "nblk %d\n", numname, im->coef_bits, im->state_bits,
+              fixed ? im->esplit : 0, im->amax, nz, ny, nu, im->nblk);
     for (k = 0; k < im->nblk; k++)
         sb_printf(&b, "block %d %d\n", im->bkind[k], im->bstart[k]);
     for (i = 0; i < nz; i++) {
@@ -1039,9 +1046,11 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
                 int64_t hi, lo;
                 resonator_split(im, i, &hi, &lo);
                 sb_printf(&b, " %lld %lld", (long long)hi, (long long)lo);
+                for (j = 2; j < im->amax; j++)
+                    sb_printf(&b, " 0");
             } else
-                for (j = 0; j < 2; j++)
-                    sb_printf(&b, " %lld", (long long)im->qa[2 * i + j]);
+                for (j = 0; j < im->amax; j++)
+                    sb_printf(&b, " %lld", (long long)im->qa[(size_t)i * im->amax + j]);
             for (j = 0; j < ny; j++)
                 sb_printf(&b, " %lld", (long long)im->qb[(size_t)i * ny + j]);
             for (j = 0; j < nu; j++)
@@ -1051,8 +1060,8 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
                 sb_printf(&b, " %lld", (long long)im->qs[(size_t)i * ny + j]);
         } else {
             sb_printf(&b, "row 0 0 0 0");
-            for (j = 0; j < 2; j++)
-                sb_printf(&b, " %.17g", im->a[2 * i + j]);
+            for (j = 0; j < im->amax; j++)
+                sb_printf(&b, " %.17g", im->a[(size_t)i * im->amax + j]);
             for (j = 0; j < ny; j++)
                 sb_printf(&b, " %.17g", im->b[(size_t)i * ny + j]);
             for (j = 0; j < nu; j++)

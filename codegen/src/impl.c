@@ -174,12 +174,12 @@ static int effective(pz_ctx *c, const cg_impl *im, int qz, pz_mat **Ae,
 #define COEF(arr, qarr, f, idx, row) \
     (qz ? ldexp((double)im->qarr[idx], -im->f[row]) : im->arr[idx])
     for (k = 0; k < im->nblk; k++) {
-        int i0 = im->bstart[k], sz = im->bstart[k + 1] - i0, r;
-        double ar[2][2] = {{0, 0}, {0, 0}};
+        int i0 = im->bstart[k], sz = im->bstart[k + 1] - i0, r, am = im->amax;
+        double ar[CG_MAX_BLOCK][CG_MAX_BLOCK];
         for (r = 0; r < sz; r++) {
             i = i0 + r;
-            ar[r][0] = COEF(a, qa, fa, 2 * i, i);
-            ar[r][1] = COEF(a, qa, fa, 2 * i + 1, i);
+            for (j = 0; j < sz; j++)
+                ar[r][j] = COEF(a, qa, fa, (size_t)i * am + j, i);
         }
         for (r = 0; r < sz; r++) {
             i = i0 + r;
@@ -262,7 +262,7 @@ int cg_impl_build_ex(pz_ctx *c, const cg_real *r, const cg_scale *s,
     ALLOC(bkind, r->nblk, int);
     ALLOC(bunstable, r->nblk, int);
     ALLOC(S, nz, double);
-    ALLOC(a, 2 * nz, double);
+    ALLOC(a, CG_MAX_BLOCK * nz, double);
     ALLOC(b, nz * ny, double);
     ALLOC(bs, nz * ny, double);
     ALLOC(qs, nz * ny, int64_t);
@@ -270,7 +270,7 @@ int cg_impl_build_ex(pz_ctx *c, const cg_real *r, const cg_scale *s,
     ALLOC(g, nz * nu, double);
     ALLOC(cm, nu * nz, double);
     ALLOC(dm, nu * ny, double);
-    ALLOC(qa, 2 * nz, int64_t);
+    ALLOC(qa, CG_MAX_BLOCK * nz, int64_t);
     ALLOC(qb, nz * ny, int64_t);
     ALLOC(qg, nz * nu, int64_t);
     ALLOC(qc, nu * nz, int64_t);
@@ -290,22 +290,26 @@ int cg_impl_build_ex(pz_ctx *c, const cg_real *r, const cg_scale *s,
     memcpy(im->bkind, r->bkind, (size_t)r->nblk * sizeof(int));
     memcpy(im->bunstable, r->bunstable, (size_t)r->nblk * sizeof(int));
     memcpy(im->S, s->S, (size_t)nz * sizeof(double));
+    im->amax = 2;
+    for (k = 0; k < r->nblk; k++)
+        if (r->bstart[k + 1] - r->bstart[k] > im->amax)
+            im->amax = r->bstart[k + 1] - r->bstart[k];
     Ku = hw->amp_gain * hw->u_fs;
     im->ulim = hw->amp_limit / Ku < 1.0 ? hw->amp_limit / Ku : 1.0;
 
     /* normalized tables */
     for (k = 0; k < r->nblk; k++) {
-        int i0 = r->bstart[k];
-        if (r->bkind[k] == CG_BLK_REAL) {
-            im->a[2 * i0] = PZ_AT(r->A, i0, i0) - 1.0;
-        } else if (r->bkind[k] == CG_BLK_PAIR) {
-            im->a[2 * i0] = PZ_AT(r->A, i0, i0) - 1.0;
-            im->a[2 * i0 + 1] = PZ_AT(r->A, i0, i0 + 1) * s->S[i0 + 1] / s->S[i0];
-            im->a[2 * (i0 + 1)] = PZ_AT(r->A, i0 + 1, i0) * s->S[i0] / s->S[i0 + 1];
-            im->a[2 * (i0 + 1) + 1] = PZ_AT(r->A, i0 + 1, i0 + 1) - 1.0;
+        int i0 = r->bstart[k], sz = r->bstart[k + 1] - i0, am = im->amax, rr, jj;
+        if (r->bkind[k] != CG_BLK_RESONATOR) {
+            /* delta form: A_blk - I, scaled by S_j / S_i */
+            for (rr = 0; rr < sz; rr++)
+                for (jj = 0; jj < sz; jj++)
+                    im->a[(size_t)(i0 + rr) * am + jj] =
+                        (PZ_AT(r->A, i0 + rr, i0 + jj) - (rr == jj ? 1.0 : 0.0))
+                        * s->S[i0 + jj] / s->S[i0 + rr];
         } else {
-            im->a[2 * i0 + 1] = r->e[k];
-            im->a[2 * (i0 + 1)] = -r->e[k];
+            im->a[(size_t)i0 * am + 1] = r->e[k];
+            im->a[(size_t)(i0 + 1) * am] = -r->e[k];
         }
         for (i = i0; i < r->bstart[k + 1]; i++) {
             for (j = 0; j < ny; j++) {
@@ -351,7 +355,8 @@ int cg_impl_build_ex(pz_ctx *c, const cg_real *r, const cg_scale *s,
             int len[4], f[4];
             double X[4], bnd;
             int64_t *q[4];
-            co[0] = im->a + 2 * i;   len[0] = 2;  X[0] = XA; q[0] = im->qa + 2 * i;
+            co[0] = im->a + (size_t)i * im->amax; len[0] = im->amax; X[0] = XA;
+            q[0] = im->qa + (size_t)i * im->amax;
             co[1] = im->b + (size_t)i * ny; len[1] = ny; X[1] = XA;
             q[1] = im->qb + (size_t)i * ny;
             co[2] = im->g + (size_t)i * nu; len[2] = nu; X[2] = XG;
@@ -400,14 +405,14 @@ int cg_impl_build_ex(pz_ctx *c, const cg_real *r, const cg_scale *s,
         /* resonators: one exponent for both rows, so that q21 = -q12 and
          * the determinant of the quantized block is exactly 1 */
         for (k = 0; k < r->nblk; k++) {
-            int i0 = r->bstart[k], f0, rr;
+            int i0 = r->bstart[k], f0, rr, jj;
             int64_t qe;
             if (r->bkind[k] != CG_BLK_RESONATOR)
                 continue;
             f0 = im->fa[i0] < im->fa[i0 + 1] ? im->fa[i0] : im->fa[i0 + 1];
             qe = (int64_t)llround(ldexp(r->e[k], f0));
             for (rr = 0; rr < 2; rr++) {
-                int ii = i0 + rr, Fr = f0, jj;
+                int ii = i0 + rr, Fr = f0;
                 double mb = 0.0, mg = 0.0;
                 im->fa[ii] = f0;
                 for (jj = 0; jj < ny; jj++)
@@ -427,10 +432,10 @@ int cg_impl_build_ex(pz_ctx *c, const cg_real *r, const cg_scale *s,
                 }
                 im->F[ii] = Fr < 1 ? 1 : Fr;
             }
-            im->qa[2 * i0] = 0;
-            im->qa[2 * i0 + 1] = qe;
-            im->qa[2 * (i0 + 1)] = -qe;
-            im->qa[2 * (i0 + 1) + 1] = 0;
+            for (jj = 0; jj < im->amax; jj++)
+                im->qa[(size_t)i0 * im->amax + jj] = im->qa[(size_t)(i0 + 1) * im->amax + jj] = 0;
+            im->qa[(size_t)i0 * im->amax + 1] = qe;
+            im->qa[(size_t)(i0 + 1) * im->amax] = -qe;
             im->theta_q[k] = 2.0 * asin(0.5 * ldexp((double)qe, -f0));
         }
     } else {
@@ -483,7 +488,8 @@ int cg_impl_build_ex(pz_ctx *c, const cg_real *r, const cg_scale *s,
                     PZ_AT(Bn, np + i, i) = 1.0;
                 if (im->bkind[k] == CG_BLK_RESONATOR)
                     PZ_AT(Bn, np + i0 + 1, i0) =
-                        ldexp((double)im->qa[2 * (i0 + 1)], -im->fa[i0 + 1]);
+                        ldexp((double)im->qa[(size_t)(i0 + 1) * im->amax],
+                              -im->fa[i0 + 1]);
             }
             for (m = 0; m < nu; m++)
                 for (i = 0; i < np; i++)
@@ -626,7 +632,7 @@ void cg_emu_update(cg_emu *e, const double *y, const double *u_app)
 {
     const cg_impl *im = e->im;
     int k, r, j, ny = im->ny, nu = im->nu, hold = 0;
-    double du[64], d[2];
+    double du[64], d[CG_MAX_BLOCK];
     const double *bt;
     for (j = 0; j < nu && j < 64; j++) {
         du[j] = u_app[j] - e->ulin[j];
@@ -644,13 +650,12 @@ void cg_emu_update(cg_emu *e, const double *y, const double *u_app)
         for (r = 0; r < sz; r++) {
             int i = i0 + r;
             double v = 0.0;
+            int jj;
             if (im->bkind[k] == CG_BLK_RESONATOR && r == 1)
-                v = im->a[2 * i] * e->x[i0];          /* new x1 */
-            else {
-                v = im->a[2 * i] * e->x[i0];
-                if (sz == 2)
-                    v += im->a[2 * i + 1] * e->x[i0 + 1];
-            }
+                v = im->a[(size_t)i * im->amax] * e->x[i0];   /* new x1 */
+            else
+                for (jj = 0; jj < sz; jj++)
+                    v += im->a[(size_t)i * im->amax + jj] * e->x[i0 + jj];
             for (j = 0; j < ny; j++)
                 v += bt[(size_t)i * ny + j] * y[j];
             for (j = 0; j < nu; j++)
@@ -747,7 +752,7 @@ int cg_emu_update_q(cg_emu *e, const int64_t *y, const int64_t *u_app)
 {
     const cg_impl *im = e->im;
     int k, r, j, ny = im->ny, nu = im->nu, hold = 0;
-    int64_t du[64], dd[2], wide = (int64_t)1 << im->state_bits;
+    int64_t du[64], dd[CG_MAX_BLOCK], wide = (int64_t)1 << im->state_bits;
     int64_t thr = (int64_t)1 << (im->state_bits - 9);   /* 1/256 of FS */
     const int64_t *qbt;
     const int *fbt;
@@ -767,11 +772,15 @@ int cg_emu_update_q(cg_emu *e, const int64_t *y, const int64_t *u_app)
             f[0] = im->fa[i];
             f[1] = fbt[i];
             f[2] = im->fg[i];
-            if (mac(&acc[0], im->qa[2 * i], e->xq[i0], &e->max_partial))
+            if (mac(&acc[0], im->qa[(size_t)i * im->amax], e->xq[i0], &e->max_partial))
                 return PZ_ERR_INTERNAL;
-            if (sz == 2 && !(im->bkind[k] == CG_BLK_RESONATOR && r == 1)
-                && mac(&acc[0], im->qa[2 * i + 1], e->xq[i0 + 1], &e->max_partial))
-                return PZ_ERR_INTERNAL;
+            if (!(im->bkind[k] == CG_BLK_RESONATOR && r == 1)) {
+                int jj;
+                for (jj = 1; jj < sz; jj++)
+                    if (mac(&acc[0], im->qa[(size_t)i * im->amax + jj],
+                            e->xq[i0 + jj], &e->max_partial))
+                        return PZ_ERR_INTERNAL;
+            }
             for (j = 0; j < ny; j++)
                 if (mac(&acc[1], qbt[(size_t)i * ny + j], y[j], &e->max_partial))
                     return PZ_ERR_INTERNAL;

@@ -9,6 +9,10 @@
  *      in Schur canonical form: 2x2 rotation blocks).  A22 stays exact.
  *   3. Block-diagonalize T: peel each diagonal block T11 off the rest T22
  *      with T11 X - X T22 = -T12 (dtrsyl), E = [I X; 0 I].
+ *      When X would be large (||X||_max > CG_CLUSTER_XMAX: close
+ *      eigenvalues, e.g. a close pair of plant modes, would make the
+ *      similarity ill-conditioned) the next diagonal block is merged
+ *      instead: a cluster block kept dense in its Schur form.
  *   4. Scale each 2x2 block to normal form [s w; -w s] (diagonal similarity).
  *   5. Each rotation block R(theta) becomes the magic circle
  *      M = [1 e; -e 1-e^2], e = 2 sin(theta/2), by R Tm = Tm M with
@@ -261,7 +265,7 @@ int cg_realize(pz_ctx *c, const cg_design *d, cg_real **out)
     wr = pz_calloc(c, (size_t)n + 1, sizeof(double));
     wi = pz_calloc(c, (size_t)n + 1, sizeof(double));
     Y = pz_calloc(c, (size_t)n * na + 1, sizeof(double));
-    X = pz_calloc(c, (size_t)2 * n + 1, sizeof(double));
+    X = pz_calloc(c, (size_t)n * n + 1, sizeof(double));
     tmp = pz_calloc(c, (size_t)nx * nx + 1, sizeof(double));
     if (!T || !Q || !W || !Wi || !wr || !wi || !Y || !X || !tmp)
         goto done;
@@ -310,13 +314,16 @@ int cg_realize(pz_ctx *c, const cg_design *d, cg_real **out)
         W[i + (size_t)i * n] = Wi[i + (size_t)i * n] = 1.0;
     for (p = 0; p < n;) {
         int s = (p + 1 < n && T[p + 1 + (size_t)p * n] != 0.0) ? 2 : 1;
-        int rest = n - p - s, a, b2;
-        r->bstart[nb] = p;
-        r->bkind[nb] = s == 1 ? CG_BLK_REAL : CG_BLK_PAIR;
-        r->bunstable[nb] = hypot(wr[p], wi[p]) >= 1.0;
-        nb++;
-        if (rest > 0) {
-            /* X (s x rest) = -T12 */
+        int rest = n - p - s, a, b2, nsub = 1, q2;
+        double xmax = 0.0;
+        /* X (s x rest) = -T12, solved T11 X - X T22 = -T12; when X is
+         * large (close eigenvalues: the similarity would be ill-
+         * conditioned) the next diagonal block joins this one: a cluster
+         * kept in its (well-conditioned, orthogonal) Schur form */
+        for (;;) {
+            rest = n - p - s;
+            if (rest <= 0)
+                break;
             for (j = 0; j < rest; j++)
                 for (i = 0; i < s; i++)
                     X[i + (size_t)j * s] = -T[p + i + (size_t)(p + s + j) * n];
@@ -324,14 +331,34 @@ int cg_realize(pz_ctx *c, const cg_design *d, cg_real **out)
                                   T + p + (size_t)p * n, n,
                                   T + (p + s) + (size_t)(p + s) * n, n, X, s,
                                   &scale);
-            if (info != 0) {
+            xmax = 0.0;
+            if (info == 0)
+                for (i = 0; i < s * rest; i++) {
+                    X[i] /= scale;
+                    xmax = fmax(xmax, fabs(X[i]));
+                }
+            if (info == 0 && xmax <= CG_CLUSTER_XMAX)
+                break;
+            /* merge the next Schur block */
+            q2 = p + s;
+            if (s + 2 > CG_MAX_BLOCK) {
                 st = PZ_ERROR(c, PZ_ERR_NUMERIC, "block-diagonalizing the "
-                              "estimator: eigenvalues too close (dtrsyl info"
-                              " %d)", (int)info);
+                              "estimator: a cluster of close eigenvalues "
+                              "larger than %d states", CG_MAX_BLOCK);
                 goto done;
             }
-            for (i = 0; i < s * rest; i++)
-                X[i] /= scale;
+            s += (q2 + 1 < n && T[q2 + 1 + (size_t)q2 * n] != 0.0) ? 2 : 1;
+            nsub++;
+        }
+        r->bstart[nb] = p;
+        r->bkind[nb] = nsub > 1 ? CG_BLK_CLUSTER
+                       : s == 1 ? CG_BLK_REAL : CG_BLK_PAIR;
+        r->bunstable[nb] = 0;
+        for (i = p; i < p + s; i++)
+            if (hypot(wr[i], wi[i]) >= 1.0)
+                r->bunstable[nb] = 1;
+        nb++;
+        if (rest > 0) {
             for (j = 0; j < rest; j++)
                 for (i = 0; i < s; i++)
                     T[p + i + (size_t)(p + s + j) * n] = 0.0;
@@ -352,10 +379,15 @@ int cg_realize(pz_ctx *c, const cg_design *d, cg_real **out)
                     Wi[p + i + (size_t)a * n] -= sum;
                 }
         }
-        /* 4. normal form of a 2x2 block: scale the second state */
-        if (s == 2) {
+        /* 4. normal form of a 2x2 block: scale the second state (a very
+         * non-normal block, |c/b| far from 1, stays as it is: a cluster) */
+        if (s == 2 && nsub == 1) {
             double bb = T[p + (size_t)(p + 1) * n], cc = T[p + 1 + (size_t)p * n];
             double dd = sqrt(fabs(cc / bb));
+            if (dd > CG_CLUSTER_XMAX || dd < 1.0 / CG_CLUSTER_XMAX) {
+                r->bkind[nb - 1] = CG_BLK_CLUSTER;
+                dd = 1.0;
+            }
             for (a = 0; a < n; a++) {
                 W[a + (size_t)(p + 1) * n] *= dd;
                 Wi[p + 1 + (size_t)a * n] /= dd;
@@ -438,6 +470,10 @@ int cg_realize(pz_ctx *c, const cg_design *d, cg_real **out)
                 }
         if (r->bkind[k] == CG_BLK_REAL) {
             PZ_AT(r->A, i0, i0) = PZ_AT(Afull, i0, i0);
+        } else if (r->bkind[k] == CG_BLK_CLUSTER) {
+            for (j = i0; j < i0 + sz; j++)
+                for (i = i0; i < i0 + sz; i++)
+                    PZ_AT(r->A, i, j) = PZ_AT(Afull, i, j);
         } else if (r->bkind[k] == CG_BLK_PAIR) {
             double s = 0.5 * (PZ_AT(Afull, i0, i0) + PZ_AT(Afull, i0 + 1, i0 + 1));
             double w = 0.5 * (PZ_AT(Afull, i0, i0 + 1) - PZ_AT(Afull, i0 + 1, i0));

@@ -73,18 +73,25 @@ class Ctrl:
         self.xmax = m["xmax"]
         self.ulim = m["ulim"]
         self.esc = 1 << m["esplit"]
+        self.amax = m.get("amax", 2)
+        starts = [b[1] for b in m["blocks"]] + [self.nx]
+        self.size = {starts[k]: starts[k + 1] - starts[k] for k in range(len(m["blocks"]))}
 
-    def row(self, i, x0, x1, y, du, hold):
+    def row(self, i, xs, y, du, hold):
+        """xs: the operands of the a coefficients, in order."""
         r = self.m["rows"][i]
         F, sa, sb, sg = r[0:4]
-        a = r[4:6]
-        b = r[6:6 + self.ny]
-        g = r[6 + self.ny:6 + self.ny + self.nu]
-        o = 6 + self.ny + self.nu
+        am = self.amax
+        a = r[4:4 + am]
+        b = r[4 + am:4 + am + self.ny]
+        g = r[4 + am + self.ny:4 + am + self.ny + self.nu]
+        o = 4 + am + self.ny + self.nu
         if hold:              # internal model held: bs and its shift
             sb = r[o]
             b = r[o + 1:o + 1 + self.ny]
-        aa = chk(chk(a[0] * x0) + chk(a[1] * x1))
+        aa = 0
+        for j, xv in enumerate(xs):
+            aa = chk(aa + chk(a[j] * xv))
         ab = 0
         for j in range(self.ny):
             ab = chk(ab + chk(b[j] * y[j]))
@@ -119,19 +126,17 @@ class Ctrl:
         hold = any(abs(d) > thr for d in du)
         x = self.x
         for kind, i in self.m["blocks"]:
-            if kind == 0:
-                d0 = self.row(i, x[i], 0, y, du, hold)
+            n = self.size[i]
+            if kind == 2:     # magic circle, e split as e_hi esc + e_lo
+                d0 = self.row(i, [chk(x[i + 1] * self.esc), x[i + 1]], y, du, hold)
                 x[i] = sat(chk(x[i] + d0), self.xmax)
-            elif kind == 1:
-                d0 = self.row(i, x[i], x[i + 1], y, du, hold)
-                d1 = self.row(i + 1, x[i], x[i + 1], y, du, hold)
-                x[i] = sat(chk(x[i] + d0), self.xmax)
+                d1 = self.row(i + 1, [chk(x[i] * self.esc), x[i]], y, du, hold)
                 x[i + 1] = sat(chk(x[i + 1] + d1), self.xmax)
-            else:
-                d0 = self.row(i, chk(x[i + 1] * self.esc), x[i + 1], y, du, hold)
-                x[i] = sat(chk(x[i] + d0), self.xmax)
-                d1 = self.row(i + 1, chk(x[i] * self.esc), x[i], y, du, hold)
-                x[i + 1] = sat(chk(x[i + 1] + d1), self.xmax)
+            else:             # real pole, pair, cluster: from the old states
+                xs = x[i:i + n]
+                d = [self.row(i + r, xs, y, du, hold) for r in range(n)]
+                for r in range(n):
+                    x[i + r] = sat(chk(x[i + r] + d[r]), self.xmax)
 
 
 def main():

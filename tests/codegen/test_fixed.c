@@ -12,6 +12,7 @@
  * generator, forced here: overflow safety does not depend on it). */
 #include <math.h>
 
+#include "cg_close.h"
 #include "cg_test.h"
 
 static int have_python(void)
@@ -92,6 +93,68 @@ static void test_10k_16_16(void **state) { fixed_variant((pz_ctx *)*state, 1, 16
 static void test_mimo_32_32(void **state) { fixed_variant((pz_ctx *)*state, 4, 32, 32, 0); }
 static void test_mimo_16_32(void **state) { fixed_variant((pz_ctx *)*state, 4, 16, 32, 0); }
 
+/* A cluster block (close pair kept in Schur form, 4 states) through the
+ * whole chain without a plant (hand scales 1): emitted, compiled with
+ * UBSan, its vectors bit-exact, the independent model bit-exact. */
+static void cluster_variant(pz_ctx *c, int numeric, int cb, int sb)
+{
+    cg_close cl;
+    cg_real *r = NULL;
+    cg_impl *im = NULL;
+    cg_scale s;
+    cg_hw hw = cg_test_hw();
+    cg_emit_info info;
+    double S[6] = {1, 1, 1, 1, 8, 8}, bound[6] = {0.2, 0.2, 0.2, 0.2, 3, 3};
+    double yb[1] = {0.1}, ub[1] = {1.0};
+    char name[64], dir[1024], cmd[4096];
+    int k, ncl = 0;
+    cg_close_make(c, &cl, 3e-5, 20.0);
+    assert_int_equal(cg_realize(c, &cl.d, &r), PZ_OK);
+    for (k = 0; k < r->nblk; k++)
+        ncl += r->bkind[k] == CG_BLK_CLUSTER;
+    assert_int_equal(ncl, 1);
+    memset(&s, 0, sizeof s);
+    s.nz = 6;
+    s.ny = 1;
+    s.nu = 1;
+    s.S = S;
+    s.bound = bound;
+    s.ybound = yb;
+    s.ubound = ub;
+    assert_int_equal(cg_impl_build(c, r, &s, NULL, &hw, numeric, cb, sb, &im),
+                     PZ_OK);
+    assert_int_equal(im->amax, 4);
+    snprintf(name, sizeof name, "cluster_%d_%d_%d", numeric, cb, sb);
+    snprintf(dir, sizeof dir, "%s", pz_test_tmpdir(name));
+    memset(&info, 0, sizeof info);
+    info.prefix = "ctrl";
+    info.T = 1e-3;
+    info.nvec = 500;
+    assert_int_equal(cg_emit(c, im, r, &s, NULL, &hw, &info, dir), PZ_OK);
+    snprintf(cmd, sizeof cmd,
+             "cd %s/ctrl && cc -std=c99 -O1 -g -Wall -Wextra -Wpedantic "
+             "-Wconversion -Werror -fsanitize=undefined "
+             "-fno-sanitize-recover=all -o ubsan main.c ctrl_vectors.c ctrl.c "
+             "ctrl_data.c && ./ubsan", dir);
+    assert_int_equal(system(cmd), 0);
+    if (numeric == CG_NUM_FIXED && have_python()) {
+        snprintf(cmd, sizeof cmd, "python3 %s %s/ctrl/ctrl_model.txt --stress 500",
+                 pz_test_src("tests/codegen/intmodel.py"), dir);
+        assert_int_equal(system(cmd), 0);
+    }
+    cg_impl_free(c, &im);
+    cg_real_free(c, &r);
+    cg_close_free(c, &cl);
+}
+
+static void test_cluster(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    cluster_variant(c, CG_NUM_FIXED, 32, 32);
+    cluster_variant(c, CG_NUM_FIXED, 16, 32);
+    cluster_variant(c, CG_NUM_FLOAT, 0, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -101,6 +164,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_10k_16_32, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_10k_16_16, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_mimo_32_32, pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_cluster, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_mimo_16_32, pz_test_ctx_setup, pz_test_ctx_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -3,6 +3,7 @@
  * frequency grid, block structure, exact internal model, refusals. */
 #include <math.h>
 
+#include "cg_close.h"
 #include "cg_test.h"
 #include "core/dense.h"
 
@@ -176,6 +177,43 @@ static void test_constructed(void **state)
     pz_mat_free(c, &A11);
 }
 
+/* A close pair of estimator poles (3e-5 rad apart): the decoupling
+ * Sylvester solution would be large, so the pair stays one cluster block
+ * (Schur form), and the realization still agrees to 1e-10; a well
+ * separated pair (0.05 rad) is split into two normal pairs. */
+static void test_close_pair(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    double dth[2] = {3e-5, 0.05};
+    int v, k;
+    for (v = 0; v < 2; v++) {
+        cg_close cl;
+        cg_real *r = NULL;
+        double err = 1.0;
+        int ncl = 0, npair = 0;
+        cg_close_make(c, &cl, dth[v], 20.0);
+        assert_int_equal(cg_realize(c, &cl.d, &r), PZ_OK);
+        assert_int_equal(cg_real_check(c, &cl.d, r, 400, &err), PZ_OK);
+        for (k = 0; k < r->nblk; k++) {
+            ncl += r->bkind[k] == CG_BLK_CLUSTER;
+            npair += r->bkind[k] == CG_BLK_PAIR;
+        }
+        print_message("poles %g rad apart: %d blocks (%d cluster, %d pairs), "
+                      "equivalence %.3g, cond(P) %.3g\n", dth[v], r->nblk, ncl,
+                      npair, err, r->cond_P);
+        assert_true(err < 1e-10);
+        if (v == 0) {
+            assert_int_equal(ncl, 1);
+            assert_int_equal(r->bstart[1] - r->bstart[0], 4);
+        } else {
+            assert_int_equal(ncl, 0);
+            assert_int_equal(npair, 2);
+        }
+        cg_real_free(c, &r);
+        cg_close_free(c, &cl);
+    }
+}
+
 /* Refusals: each structural fault of the design gives PZ_ERR_INPUT with a
  * message naming the file and the entry. */
 static void test_refusals(void **state)
@@ -292,6 +330,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_synthetic_10k, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_mimo, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_constructed, pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_close_pair, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_refusals, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_alloc_failures, pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_alloc_failures_chain, pz_test_ctx_setup, pz_test_ctx_teardown),

@@ -41,9 +41,15 @@ enum { CG_NUM_DOUBLE = 0, CG_NUM_FLOAT = 1, CG_NUM_FIXED = 2 };
 enum {
     CG_BLK_REAL = 0,       /* 1x1 real pole                                 */
     CG_BLK_PAIR = 1,       /* 2x2 normal block [s w; -w s]                  */
-    CG_BLK_RESONATOR = 2   /* 2x2 internal-model magic circle [1 e; -e 1-e^2]
+    CG_BLK_RESONATOR = 2,  /* 2x2 internal-model magic circle [1 e; -e 1-e^2]
                               (row 2 uses the new x1)                        */
+    CG_BLK_CLUSTER = 3     /* a dense block of close eigenvalues (Schur form,
+                              up to CG_MAX_BLOCK states)                     */
 };
+enum { CG_MAX_BLOCK = 8 };
+/* Largest |X| of a block-diagonalizing Sylvester solution accepted before
+ * the blocks are merged into a cluster. */
+#define CG_CLUSTER_XMAX 1.0e3
 
 /* The design's controller (borrowed pointers, not freed by codegen). */
 typedef struct cg_design {
@@ -150,8 +156,9 @@ typedef struct cg_impl {
     int nz, ny, nu, nblk;
     int *bstart, *bkind, *bunstable;   /* copies of the realization's     */
     double *S;                          /* nz scales                        */
-    double *a;            /* nz x 2 row-major: coefficient on the block's
-                             first and second state (0 for a 1x1 block)  */
+    int amax;             /* largest block size (>= 2)                    */
+    double *a;            /* nz x amax row-major: coefficients on the
+                             block's states (first, second, ...)          */
     double *b, *g;        /* nz x ny, nz x nu row-major                    */
     double *bs;           /* nz x ny: b while saturated (internal model held) */
     double *cm, *dm;      /* nu x nz, nu x ny row-major                    */

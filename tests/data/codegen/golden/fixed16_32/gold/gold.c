@@ -85,7 +85,7 @@ void gold_update(gold_state *s, const gold_sig *y,
                      const gold_sig *u_applied)
 {
     int32_t *x = s->x;
-    int64_t du[GOLD_NU], d0, d1;
+    int64_t du[GOLD_NU], d[2];
     const int16_t (*bt)[GOLD_NY];   /* b, or bs while held */
     int m, hold = 0;
     for (m = 0; m < GOLD_NU; m++) {
@@ -101,7 +101,7 @@ void gold_update(gold_state *s, const gold_sig *y,
     else
         s->status &= ~GOLD_ST_HOLD;
     bt = hold ? TB->bs : TB->b;
-    /* block 1: real pole, state 0 */
+    /* block 1: real pole, states 0..0 */
     {   /* row 0: F = 18 */
         int64_t aa =
             (int64_t)TB->a[0][0] * x[0];
@@ -109,13 +109,14 @@ void gold_update(gold_state *s, const gold_sig *y,
             (int64_t)bt[0][0] * y[0];
         int64_t ag =
             (int64_t)TB->g[0][0] * du[0];
-        d0 = (aa
+        d[0] = (aa
               + ab * INT64_C(16)
               + ag * INT64_C(128)
               + INT64_C(131072)) >> 18;
     }
-    x[0] = (int32_t)sat_(x[0] + d0, XMAX, &s->status, GOLD_ST_SAT_X);
-    /* block 2: normal pair, states 1, 2 */
+    x[0] = (int32_t)sat_(x[0] + d[0], XMAX, &s->status,
+                     GOLD_ST_SAT_X);
+    /* block 2: normal pair, states 1..2 */
     {   /* row 1: F = 18 */
         int64_t aa =
             (int64_t)TB->a[1][0] * x[1]
@@ -124,7 +125,7 @@ void gold_update(gold_state *s, const gold_sig *y,
             (int64_t)bt[1][0] * y[0];
         int64_t ag =
             (int64_t)TB->g[1][0] * du[0];
-        d0 = (aa
+        d[0] = (aa
               + ab * INT64_C(16)
               + ag * INT64_C(128)
               + INT64_C(131072)) >> 18;
@@ -137,13 +138,15 @@ void gold_update(gold_state *s, const gold_sig *y,
             (int64_t)bt[2][0] * y[0];
         int64_t ag =
             (int64_t)TB->g[2][0] * du[0];
-        d1 = (aa
+        d[1] = (aa
               + ab * INT64_C(16)
               + ag * INT64_C(256)
               + INT64_C(131072)) >> 18;
     }
-    x[1] = (int32_t)sat_(x[1] + d0, XMAX, &s->status, GOLD_ST_SAT_X);
-    x[2] = (int32_t)sat_(x[2] + d1, XMAX, &s->status, GOLD_ST_SAT_X);
+    x[1] = (int32_t)sat_(x[1] + d[0], XMAX, &s->status,
+                     GOLD_ST_SAT_X);
+    x[2] = (int32_t)sat_(x[2] + d[1], XMAX, &s->status,
+                     GOLD_ST_SAT_X);
     /* block 3: resonator (magic circle), states 3, 4;
        row 2 uses the new x1 */
     {   /* row 3: F = 30 */
@@ -153,12 +156,13 @@ void gold_update(gold_state *s, const gold_sig *y,
         int64_t ab =
             (int64_t)bt[3][0] * y[0];
         int64_t ag = 0;
-        d0 = (aa
+        d[0] = (aa
               + ab * INT64_C(65536)
               + ag
               + INT64_C(536870912)) >> 30;
     }
-    x[3] = (int32_t)sat_(x[3] + d0, XMAX, &s->status, GOLD_ST_SAT_X);
+    x[3] = (int32_t)sat_(x[3] + d[0], XMAX, &s->status,
+                     GOLD_ST_SAT_X);
     {   /* row 4: F = 30 */
         int64_t aa =
             (int64_t)TB->a[4][0] * ((int64_t)x[3] * INT64_C(32768))
@@ -166,13 +170,13 @@ void gold_update(gold_state *s, const gold_sig *y,
         int64_t ab =
             (int64_t)bt[4][0] * y[0];
         int64_t ag = 0;
-        d1 = (aa
+        d[1] = (aa
               + ab * INT64_C(65536)
               + ag
               + INT64_C(536870912)) >> 30;
     }
-    x[4] = (int32_t)sat_(x[4] + d1, XMAX, &s->status, GOLD_ST_SAT_X);
-    (void)d1;
+    x[4] = (int32_t)sat_(x[4] + d[1], XMAX, &s->status,
+                     GOLD_ST_SAT_X);
 }
 
 uint32_t gold_status(const gold_state *s)

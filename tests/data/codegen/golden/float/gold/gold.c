@@ -39,12 +39,15 @@ static int finite_(const gold_sig *v, int n)
     return 1;
 }
 
-static float row_(int i, float x0, float x1, const gold_sig *y,
-                     const float *du, int hold)
+/* Increment of state row i from the block's n states x[i0..i0+n-1]. */
+static float row_(int i, int i0, int n, const float *x,
+                     const gold_sig *y, const float *du, int hold)
 {
-    float v = TB->a[i][0] * x0 + TB->a[i][1] * x1;
+    float v = (float)0;
     const float *b = hold ? TB->bs[i] : TB->b[i];
     int j;
+    for (j = 0; j < n; j++)
+        v += TB->a[i][j] * x[i0 + j];
     for (j = 0; j < GOLD_NY; j++)
         v += b[j] * y[j];
     for (j = 0; j < GOLD_NU; j++)
@@ -93,7 +96,7 @@ void gold_output(gold_state *s, const gold_sig *y,
 void gold_update(gold_state *s, const gold_sig *y,
                      const gold_sig *u_applied)
 {
-    float du[GOLD_NU], d0, d1;
+    float du[GOLD_NU], d[2];
     int k, m, hold = 0;
     if (!finite_(y, GOLD_NY) || !finite_(u_applied, GOLD_NU)) {
         s->status |= GOLD_ST_FAULT;
@@ -112,29 +115,21 @@ void gold_update(gold_state *s, const gold_sig *y,
     else
         s->status &= ~GOLD_ST_HOLD;
     for (k = 0; k < GOLD_NBLK; k++) {
-        int i = TB->bstart[k];
-        switch (TB->bkind[k]) {
-        case 0:
-            d0 = row_(i, s->x[i], (float)0, y, du, hold);
-            s->x[i] = sat_(s->x[i] + d0, (float)1, &s->status,
-                           GOLD_ST_SAT_X);
-            break;
-        case 1:
-            d0 = row_(i, s->x[i], s->x[i + 1], y, du, hold);
-            d1 = row_(i + 1, s->x[i], s->x[i + 1], y, du, hold);
-            s->x[i] = sat_(s->x[i] + d0, (float)1, &s->status,
-                           GOLD_ST_SAT_X);
-            s->x[i + 1] = sat_(s->x[i + 1] + d1, (float)1, &s->status,
-                               GOLD_ST_SAT_X);
-            break;
-        default:        /* magic circle: row 2 uses the new x1 */
-            d0 = row_(i, s->x[i], s->x[i + 1], y, du, hold);
-            s->x[i] = sat_(s->x[i] + d0, (float)1, &s->status,
-                           GOLD_ST_SAT_X);
-            d1 = row_(i + 1, s->x[i], s->x[i + 1], y, du, hold);
-            s->x[i + 1] = sat_(s->x[i + 1] + d1, (float)1, &s->status,
-                               GOLD_ST_SAT_X);
-            break;
+        int i = TB->bstart[k], r;
+        int n = (k + 1 < GOLD_NBLK ? TB->bstart[k + 1] : GOLD_NX) - i;
+        if (TB->bkind[k] == 2) {
+            /* magic circle: x1 += e x2, then x2 -= e x1 (the new x1) */
+            for (r = 0; r < 2; r++)
+                s->x[i + r] = sat_(s->x[i + r] + row_(i + r, i, 2, s->x, y, du,
+                                                      hold),
+                                   (float)1, &s->status, GOLD_ST_SAT_X);
+        } else {
+            /* real pole, normal pair, cluster: all rows from the old x */
+            for (r = 0; r < n; r++)
+                d[r] = row_(i + r, i, n, s->x, y, du, hold);
+            for (r = 0; r < n; r++)
+                s->x[i + r] = sat_(s->x[i + r] + d[r], (float)1,
+                                   &s->status, GOLD_ST_SAT_X);
         }
     }
 }
