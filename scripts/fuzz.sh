@@ -7,6 +7,10 @@
 #   FUZZ_TARGETS="yaml case" scripts/fuzz.sh   some targets only
 #   FUZZ_MINIMIZE=1 scripts/fuzz.sh    also re-minimize each kept corpus
 #   FUZZ_FLAGS="-timeout=30" ...       more libFuzzer flags (they win)
+#   FUZZ_CORPUS=/tmp/c ...             another corpus root than fuzz/corpus
+#                                      (a run in a build that tolerates an
+#                                      open sanitizer-only bug must not
+#                                      merge into the kept corpus)
 #   FZ_KNOWN="words|..." ...           tolerate these breaches (default: the
 #                                      open bugs of fuzz/regressions/known.txt)
 #   make fuzz FUZZ_SECONDS=600
@@ -91,7 +95,7 @@ for t in $targets; do
         failed="$failed $t"
         continue
     fi
-    corpus=fuzz/corpus/$t
+    corpus=${FUZZ_CORPUS:-fuzz/corpus}/$t
     new=$bdir/new/$t
     art=$bdir/artifacts/$t
     log=$bdir/logs/$t.log
