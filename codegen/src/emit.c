@@ -785,8 +785,9 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
         double bd = 0.0;
         for (i = i0; i < r->bstart[k + 1]; i++)
             bd = fmax(bd, s->bound[i]);
-        if (r->bstart[k + 1] - i0 == 2)
-            sb_printf(&doc, "%s *   x[%d..%d]: ", k ? "\n" : "", i0, i0 + 1);
+        if (r->bstart[k + 1] - i0 >= 2)
+            sb_printf(&doc, "%s *   x[%d..%d]: ", k ? "\n" : "", i0,
+                      r->bstart[k + 1] - 1);
         else
             sb_printf(&doc, "%s *   x[%d]: ", k ? "\n" : "", i0);
         sb_printf(&doc, "%s, scale 2^%d, bound %.4g", kind_name(r->bkind[k]),

@@ -251,7 +251,11 @@ static int cg_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
         for (i = i0; i < r->bstart[k + 1]; i++)
             bd = fmax(bd, s->bound[i]);
         st = pz_ymap_set_str(c, b, "kind", r->bkind[k] == CG_BLK_REAL ? "real"
-                             : r->bkind[k] == CG_BLK_PAIR ? "pair" : "resonator");
+                             : r->bkind[k] == CG_BLK_PAIR ? "pair"
+                             : r->bkind[k] == CG_BLK_CLUSTER ? "cluster"
+                             : "resonator");
+        if (!st)
+            st = pz_ymap_set_int(c, b, "states", r->bstart[k + 1] - i0);
         if (!st)
             st = pz_ymap_set_int(c, b, "state", i0);
         if (!st)
