@@ -239,6 +239,11 @@ static void mm_raw(int m, int k, int n, const double *A, int lda,
 
 int cg_realize(pz_ctx *c, const cg_design *d, cg_real **out)
 {
+    return cg_realize_ex(c, d, CG_CLUSTER_XMAX, out);
+}
+
+int cg_realize_ex(pz_ctx *c, const cg_design *d, double xlim, cg_real **out)
+{
     cg_real *r = NULL;
     double *T = NULL, *Q = NULL, *wr = NULL, *wi = NULL, *Y = NULL;
     double *W = NULL, *Wi = NULL, *X = NULL, *tmp = NULL;
@@ -337,7 +342,7 @@ int cg_realize(pz_ctx *c, const cg_design *d, cg_real **out)
                     X[i] /= scale;
                     xmax = fmax(xmax, fabs(X[i]));
                 }
-            if (info == 0 && xmax <= CG_CLUSTER_XMAX)
+            if (info == 0 && xmax <= xlim)
                 break;
             /* merge the next Schur block */
             q2 = p + s;
@@ -384,7 +389,7 @@ int cg_realize(pz_ctx *c, const cg_design *d, cg_real **out)
         if (s == 2 && nsub == 1) {
             double bb = T[p + (size_t)(p + 1) * n], cc = T[p + 1 + (size_t)p * n];
             double dd = sqrt(fabs(cc / bb));
-            if (dd > CG_CLUSTER_XMAX || dd < 1.0 / CG_CLUSTER_XMAX) {
+            if (dd > xlim || dd < 1.0 / xlim) {
                 r->bkind[nb - 1] = CG_BLK_CLUSTER;
                 dd = 1.0;
             }

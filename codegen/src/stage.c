@@ -173,8 +173,32 @@ static int cg_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     TRY(cg_inputs_load(c, din->dir, rin->dir, &in));
     TRY(inputs_hash(c, cs, outdir, hex));
 
-    TRY(cg_realize(c, &in->d, &r));
-    TRY(cg_real_check(c, &in->d, r, 400, &err));
+    /* the first realization (largest blocks split) that agrees to 1e-9;
+     * else the best of three thresholds (clusters grow as it falls) */
+    {
+        const double lims[3] = {CG_CLUSTER_XMAX, 1e2, 1e1};
+        double best = HUGE_VAL;
+        int li;
+        for (li = 0; li < 3; li++) {
+            cg_real *rt = NULL;
+            double e = HUGE_VAL;
+            TRY(cg_realize_ex(c, &in->d, lims[li], &rt));
+            st = cg_real_check(c, &in->d, rt, 400, &e);
+            if (st) {
+                cg_real_free(c, &rt);
+                goto done;
+            }
+            if (e < best) {
+                cg_real_free(c, &r);
+                r = rt;
+                best = e;
+            } else
+                cg_real_free(c, &rt);
+            if (best < 1e-9)
+                break;
+        }
+        err = best;
+    }
     if (!(err < 1e-8)) {
         st = PZ_ERROR(c, PZ_ERR_NUMERIC, "the block-diagonal realization "
                       "differs from design/ (Ac, Bc, Cc, Dc, Bcu) by %.3g "

@@ -106,6 +106,10 @@ typedef struct cg_real {
  * estimator pole coincides with a tone (Sylvester solve perturbed).
  * Allocates *r (cg_real_free). */
 int cg_realize(pz_ctx *c, const cg_design *d, cg_real **r);
+/* As cg_realize with the cluster threshold xmax (CG_CLUSTER_XMAX for
+ * cg_realize): a smaller xmax merges more, larger, better conditioned
+ * blocks. */
+int cg_realize_ex(pz_ctx *c, const cg_design *d, double xmax, cg_real **r);
 /* Realize an already block-diagonal controller without LAPACK: A is given
  * by its blocks (kinds, starts), P = I.  For golden files and tests. */
 int cg_real_from_blocks(pz_ctx *c, int nblk, const int *kind,
