@@ -260,6 +260,34 @@ static void test_bad_inputs(void **state)
     }
 }
 
+/* Reading the calibrate section under allocation failure: every failing
+ * run returns an error and leaks nothing (pz_test_alloc_loop). */
+static int read_once(pz_ctx *c, void *data)
+{
+    pz_case *cs = NULL;
+    rd_cal_problem *pb = NULL;
+    const char *extra[1];
+    int st;
+    extra[0] = (const char *)data;
+    st = load(c, extra, 1, &cs);
+    if (st == PZ_OK) st = rd_cal_problem_read(c, cs, &pb);
+    rd_cal_problem_free(c, &pb);
+    pz_case_free(c, &cs);
+    return st;
+}
+
+static void test_read_alloc_failures(void **state)
+{
+    char cal[] = "calibrate={parameters: [{key: materials.aluminium.E, "
+                 "min: 3.0e10, max: 1.5e11, scale: log}, {key: "
+                 "supports.root.spring.4, min: 1, max: 1.0e4, scale: log}], "
+                 "targets: [10, 60, 110], modes: [1, 2, 3], "
+                 "exclude_below: 150}";
+    (void)state;
+    (void)registry();
+    assert_true(pz_test_alloc_loop(read_once, cal) > 0);
+}
+
 /* ---- long: a geometry number, and the funnel ----------------------- */
 
 /* The plate's length Lx (a .geo number: every evaluation with a new Lx
@@ -387,6 +415,7 @@ int main(int argc, char **argv)
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_bad_inputs, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
+        cmocka_unit_test(test_read_alloc_failures),
     };
     if (argc > 1 && strcmp(argv[1], "long") == 0)
         return cmocka_run_group_tests(long_tests, NULL, teardown_all);
