@@ -766,9 +766,27 @@ int fe_case_mesh(pz_ctx *c, const pz_case *cs, const fe_case_model *cm,
     }
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 ||
         access(out, R_OK) != 0) {
-        st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: gmsh failed (exit %d): see %s",
-                      cm->mesh_path, WIFEXITED(status) ? WEXITSTATUS(status)
-                                                        : -1, log);
+        /* the folder goes away with the failed stage: quote gmsh's first
+         * error line */
+        char *text = NULL, first[400] = "no error line in its log";
+        size_t tl = 0;
+        int rst = pz_read_file(c, log, &text, &tl);
+        if (rst == PZ_OK) {
+            const char *e = strstr(text, "Error");
+            if (e != NULL) {
+                size_t n = strcspn(e, "\n");
+                if (n >= sizeof(first)) n = sizeof(first) - 1;
+                memcpy(first, e, n);
+                first[n] = '\0';
+            }
+        }
+        pz_free(c, text);
+        if (rst != PZ_OK) {           /* no log: report gmsh, not that */
+            c->status = PZ_OK;
+            c->msg[0] = '\0';
+        }
+        st = SERR(c, "%s: gmsh failed (exit %d): %s", cm->mesh_path,
+                  WIFEXITED(status) ? WEXITSTATUS(status) : -1, first);
         goto done;
     }
     st = fe_mesh_read(c, out, mesh);

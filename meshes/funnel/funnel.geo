@@ -43,19 +43,22 @@ Line(1) = {1, 2};
 cone[] = Extrude {{0, 0, 1}, {0, 0, 0}, 2 * Pi} { Curve{1}; };
 shells[] = {cone[1]};
 If (flare > 0)
-  Point(3) = {r_wide + flare, 0, length + flare_length};
-  Line(2) = {2, 3};
-  lip[] = Extrude {{0, 0, 1}, {0, 0, 0}, 2 * Pi} { Curve{2}; };
+  p3 = newp;
+  Point(p3) = {r_wide + flare, 0, length + flare_length};
+  l2 = newl;
+  Line(l2) = {2, p3};
+  lip[] = Extrude {{0, 0, 1}, {0, 0, 0}, 2 * Pi} { Curve{l2}; };
   shells[] += {lip[1]};
 EndIf
 
 // one patch: meridian arc lengths [s0, s1], angles [t0, t0 + dt] (rad)
-pt = 100; ln = 100;
 Macro MakePatch
-  pt += 2; ln += 1;
+  pt = newp;
   Point(pt) = {r_narrow + dr * s0, 0, dz * s0};
-  Point(pt + 1) = {r_narrow + dr * s1, 0, dz * s1};
-  Line(ln) = {pt, pt + 1};
+  pt2 = newp;
+  Point(pt2) = {r_narrow + dr * s1, 0, dz * s1};
+  ln = newl;
+  Line(ln) = {pt, pt2};
   ex[] = Extrude {{0, 0, 1}, {0, 0, 0}, dt} { Curve{ln}; };
   Rotate {{0, 0, 1}, {0, 0, 0}, t0} { Surface{ex[1]}; }
   patch_surf[] += {ex[1]};

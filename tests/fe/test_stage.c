@@ -135,6 +135,7 @@ static void test_bad_cases(void **state)
         {{"materials.pzt5a.s11E=-1e-12"}, "materials.pzt5a.s11E"},
         {{"mesh=nothere.msh"}, "mesh|cannot read"},
         {{"materials.aluminium.nuu=0.3"}, "nuu"},
+        {{"geometry.px=0"}, "gmsh failed|zero width"},
     };
     int k;
     if (!have_gmsh()) skip();
