@@ -472,6 +472,21 @@ static void to_global(int nv, int nd, double A[NDMAX][NDMAX],
         for (bj = 0; bj < 2 * nv; bj++) {
             double t[3][3], g[3][3];
             int I = 3 * bi, J = 3 * bj;
+            double d0 = A[I][J];
+            if (A[I][J + 1] == 0 && A[I][J + 2] == 0 && A[I + 1][J] == 0 &&
+                A[I + 1][J + 2] == 0 && A[I + 2][J] == 0 &&
+                A[I + 2][J + 1] == 0 && A[I + 1][J + 1] == d0 &&
+                A[I + 2][J + 2] == d0) {
+                /* a multiple of the identity (most mass blocks, zero
+                 * blocks): R' (d I) R = d I */
+                for (a = 0; a < 3; a++)
+                    for (b = 0; b < 3; b++) {
+                        int gi = 6 * perm[bi / 2] + 3 * (bi % 2) + a;
+                        int gj = 6 * perm[bj / 2] + 3 * (bj % 2) + b;
+                        out[gi + (size_t)nd * gj] = a == b ? d0 : 0.0;
+                    }
+                continue;
+            }
             for (a = 0; a < 3; a++)          /* t = A_ij R */
                 for (b = 0; b < 3; b++) {
                     double s = 0;
