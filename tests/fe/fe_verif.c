@@ -268,3 +268,81 @@ done:
     fe_mesh_free(c, &m);
     return st;
 }
+
+/* Torsion of the clamped-clamped cylinder: the one-eighth model with
+ * antisymmetric planes (in-plane displacements and the rotation about the
+ * normal fixed), so that a uniform tangential displacement is admitted; the
+ * torsion mode is the first whose translations are > 90% tangential. */
+int fe_verif_cyl_torsion(pz_ctx *c, int nt, int nl, double *f)
+{
+    cyl g = {0.1, 0.2, 0.0, PI / 2, 1};
+    double *lam = NULL;
+    fe_mesh *m = NULL;
+    fe_system *S = NULL;
+    pz_mat *K = NULL, *M = NULL;
+    fe_material mat;
+    fe_ply ply;
+    fe_section_def sec;
+    fe_support_def sup[4];
+    fe_model md;
+    int st, k, info;
+    *f = 0;
+    st = fe_test_grid(c, nl, nt, 0, cyl_x, &g, &m);
+    if (!st) st = fe_material_isotropic(c, "steel", 200e9, 0.3, 7800, &mat);
+    if (st) goto done;
+    ply.mat = &mat;
+    ply.thickness = 0.01;
+    ply.angle = 0;
+    sec_axis(&sec, &ply, 1);
+    memset(sup, 0, sizeof(sup));
+    sup[0].name = "clamp"; sup[0].group = "s0"; sup[0].fix = 63;
+    sup[1].name = "sym_mid"; sup[1].group = "s1"; sup[1].fix = UY | RX | RZ;
+    sup[2].name = "anti_z"; sup[2].group = "t0"; sup[2].fix = UX | UY | RZ;
+    sup[3].name = "anti_x"; sup[3].group = "t1"; sup[3].fix = UY | UZ | RX;
+    memset(&md, 0, sizeof(md));
+    md.nsection = 1;
+    md.section = &sec;
+    md.nsupport = 4;
+    md.support = sup;
+    st = fe_assemble(c, m, &md, &S);
+    if (!st) st = pz_sparse_to_dense(c, S->K, &K);
+    if (!st) st = pz_sparse_to_dense(c, S->M, &M);
+    if (st) goto done;
+    lam = (double *)malloc((size_t)S->n * sizeof(double));
+    if (lam == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    info = LAPACKE_dsygvd(LAPACK_COL_MAJOR, 1, 'V', 'L', S->n, K->x, S->n,
+                          M->x, S->n, lam);
+    if (info != 0) {
+        st = PZ_ERROR(c, PZ_ERR_NUMERIC, "dsygvd info %d", info);
+        goto done;
+    }
+    for (k = 0; k < S->n && k < 40; k++) {
+        double tang = 0, tot = 0;
+        int nd;
+        for (nd = 0; nd < m->nnode; nd++) {
+            const double *x = m->xyz + 3 * nd;
+            double a = atan2(x[2], x[0]), et[3] = {-sin(a), 0, cos(a)}, u[3],
+                   ut = 0;
+            int q;
+            for (q = 0; q < 3; q++) {
+                int d = S->node_dof[6 * nd + q];
+                u[q] = d >= 0 ? PZ_AT(K, d, k) : 0;
+                ut += u[q] * et[q];
+                tot += u[q] * u[q];
+            }
+            tang += ut * ut;
+        }
+        if (tot > 0 && tang / tot > 0.9) {
+            *f = sqrt(lam[k]) / (2 * PI);
+            break;
+        }
+    }
+    if (*f == 0) st = PZ_ERROR(c, PZ_ERR_NUMERIC, "no torsion mode found");
+done:
+    free(lam);
+    pz_mat_free(c, &K);
+    pz_mat_free(c, &M);
+    fe_system_free(c, &S);
+    fe_mesh_free(c, &m);
+    return st;
+}

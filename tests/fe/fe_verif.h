@@ -21,9 +21,13 @@ int fe_verif_fv12(pz_ctx *c, int n, int nf, double *f);
 int fe_verif_clamped_cyl(pz_ctx *c, int nt, int nl, double drill,
                          double *f);
 
+/* Its torsion mode (antisymmetric planes): frequency [Hz]. */
+int fe_verif_cyl_torsion(pz_ctx *c, int nt, int nl, double *f);
+
 #define FE_REF_SCORDELIS 0.3024
 #define FE_REF_PINCHED 1.8248e-5
 #define FE_REF_CLAMPED_CYL 1701.0
+#define FE_REF_CYL_TORSION 3926.0
 extern const double fe_ref_fv12[6];
 
 #endif

@@ -100,6 +100,24 @@ static void test_clamped_cyl(void **state)
     assert_true(err(f[2], FE_REF_CLAMPED_CYL) < 0.01);
 }
 
+/* Torsion of the clamped-clamped cylinder: about 3926 Hz (VALIDATION.md). */
+static void test_cyl_torsion(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    int n[] = {4, 8, 12}, k;
+    double f[3];
+    for (k = 0; k < 3; k++) {
+        assert_int_equal(fe_verif_cyl_torsion(c, n[k], n[k], &f[k]), PZ_OK);
+        print_message("clamped cylinder torsion %2dx%-2d: %.1f Hz (ref %.0f, "
+                      "%+.2f%%)\n", n[k], n[k], f[k], FE_REF_CYL_TORSION,
+                      100 * (f[k] / FE_REF_CYL_TORSION - 1));
+        if (k > 0)
+            assert_true(err(f[k], FE_REF_CYL_TORSION) <
+                        err(f[k - 1], FE_REF_CYL_TORSION));
+    }
+    assert_true(err(f[2], FE_REF_CYL_TORSION) < 0.01);
+}
+
 /* The Hughes-Brezzi factor: results do not depend on it in [1e-2, 1]. */
 static void test_drilling_independence(void **state)
 {
@@ -220,6 +238,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_fv12, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_clamped_cyl, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_cyl_torsion, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_orthotropic_strip,
                                         pz_test_ctx_setup,
