@@ -238,6 +238,8 @@ static int cmd_keys(pz_ctx *c, const char *section)
         if (section && !(strncmp(d->path, section, sl) == 0 &&
                          (d->path[sl] == '.' || d->path[sl] == '\0')))
             continue;
+        if (pz_registry_find(reg, d->path) != d)
+            continue;   /* declared again, identically, by a later stage */
         printf("%-36s %-15s %-8s default %-10s [%s] %s\n", d->path,
                cli_type_name(d->type), d->unit && d->unit[0] ? d->unit : "-",
                d->dflt ? d->dflt : (d->required ? "(required)" : "(none)"),

@@ -472,8 +472,27 @@ int pz_registry_add(pz_ctx *c, pz_registry *r, const char *stage,
     if (pz_registry_has_stage(r, stage))
         return PZ_ERROR(c, PZ_ERR_INTERNAL, "stage '%s' registered twice",
                         stage);
-    for (k = 0; k < ndefs; k++)
+    for (k = 0; k < ndefs; k++) {
+        const pz_keydef *prev;
         if ((st = def_validate(c, stage, &defs[k])) != PZ_OK) return st;
+        /* Two stages may read the same key (hardware.* is read by codegen
+         * and sim); they must then declare it identically, so that the
+         * default and range a user sees do not depend on the stage. */
+        prev = pz_registry_find(r, defs[k].path);
+        if (prev != NULL && strcmp(prev->path, defs[k].path) == 0 &&
+            (prev->type != defs[k].type || prev->min != defs[k].min ||
+             prev->max != defs[k].max || prev->min_open != defs[k].min_open ||
+             prev->required != defs[k].required ||
+             strcmp(prev->unit ? prev->unit : "",
+                    defs[k].unit ? defs[k].unit : "") != 0 ||
+             strcmp(prev->dflt ? prev->dflt : "",
+                    defs[k].dflt ? defs[k].dflt : "") != 0))
+            return PZ_ERROR(c, PZ_ERR_INTERNAL,
+                            "key %s is declared by stage '%s' unlike an "
+                            "earlier stage's declaration (type, unit, "
+                            "default, range must agree)", defs[k].path,
+                            stage);
+    }
     if (r->n == r->cap) {
         int cap = r->cap < 8 ? 8 : 2 * r->cap;
         reg_tab *t = (reg_tab *)pz_realloc(c, r->tabs, (size_t)cap,

@@ -673,10 +673,34 @@ static void test_alloc_loop(void **state)
     assert_true(pz_test_alloc_loop(run_case_ok, path) > 50);
 }
 
+/* Two stages may declare the same key (hardware.* for codegen and sim),
+ * but only identically: a different default is an internal error. */
+static void test_shared_keys(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    static const pz_keydef a[] = {
+        {"hardware.adc.bits", PZ_KEY_INT, "", "16", 1, 32, 0, 0, "bits"}};
+    static const pz_keydef same[] = {
+        {"hardware.adc.bits", PZ_KEY_INT, "", "16", 1, 32, 0, 0, "ADC bits"}};
+    static const pz_keydef other[] = {
+        {"hardware.adc.bits", PZ_KEY_INT, "", "12", 1, 32, 0, 0, "bits"}};
+    pz_registry *r = NULL;
+    assert_int_equal(pz_registry_new(c, &r), PZ_OK);
+    assert_int_equal(pz_registry_add(c, r, "codegen", a, 1), PZ_OK);
+    assert_int_equal(pz_registry_add(c, r, "sim", same, 1), PZ_OK);
+    assert_ptr_equal(pz_registry_find(r, "hardware.adc.bits"), &a[0]);
+    assert_status_msg(c, pz_registry_add(c, r, "deploy", other, 1),
+                      PZ_ERR_INTERNAL, "hardware.adc.bits|deploy");
+    pz_ctx_clear(c);
+    pz_registry_free(c, &r);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_owner),
+        cmocka_unit_test_setup_teardown(test_shared_keys, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
         cmocka_unit_test(test_edit_distance),
         cmocka_unit_test_setup_teardown(test_good, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
