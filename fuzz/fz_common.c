@@ -80,10 +80,12 @@ void fz_check_status(const pz_ctx *c, int st, const char *what)
     if (fz_verbose())
         fprintf(stderr, "  %s: status %d%s%s\n", what, st,
                 st < 0 ? ": " : "", st < 0 ? c->msg : "");
-    if (st == PZ_ERR_NOMEM && c->fail_at < 0)
+    if (st == PZ_ERR_NOMEM && c->fail_at < 0) {
         fz_fail("%s: out of memory on a small input (does the reader "
                 "allocate what a count in the file asks for before reading "
                 "the data?): %s", what, c->msg);
+        return;                       /* tolerated (FZ_KNOWN) */
+    }
     if (st != PZ_OK && st != PZ_WARNING && st != PZ_ERR_INPUT &&
         !(st == PZ_ERR_NOMEM && c->fail_at >= 0))
         fz_fail("%s: status %d (message: %s)", what, st, c->msg);
