@@ -49,9 +49,10 @@ sanitize: deps
 	cd $(ASAN) && $(CTEST_ENV) ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest -LE long --output-on-failure -j $(JOBS)
 
+# Cross-compile the default case's controller (fixed 32/32, 16/32, float)
+# and run its test vectors on Cortex-M4F and M3 under qemu.
 deploy: build
-	@if [ -f runtime/targets/cortexm/Makefile ]; then $(MAKE) -C runtime/targets/cortexm BUILD=$(abspath $(BUILD)); \
-	else echo "make deploy: the Cortex-M harness is not built yet (issue 6)"; exit 2; fi
+	scripts/deploy.sh $(PZ) $(CASE) out/deploy
 
 # The paper's experiments (issue 7): design -> codegen -> sim four times on
 # the model of CASE (PAPER_CASE= empty runs them on the synthetic stand-in).
