@@ -61,9 +61,9 @@ paper: build
 	runtime/paper/paper.sh $(PZ) $(PAPER_CASE) out/paper
 	@echo "make paper: report in out/paper/report.md"
 
+# Benchmarks against peers (scipy, CalculiX); BENCH_QUICK=1 for small sizes.
 bench: build
-	@if [ -x scripts/bench.sh ]; then scripts/bench.sh $(PZ); \
-	else echo "make bench: no benchmark is built yet (issues 3-7)"; exit 2; fi
+	scripts/bench.sh $(BUILD)
 
 fuzz:
 	FUZZ_SECONDS=$(or $(FUZZ_SECONDS),60) scripts/fuzz.sh
