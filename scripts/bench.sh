@@ -25,7 +25,7 @@ if [ -z "$py" ] || ! "$py" -c 'import numpy, scipy' 2>/dev/null; then
 fi
 # fe: assembly rate and memory up to 1e6 DOF (bench/fe/results.md); CalculiX peer
 if [ "$quick" = 1 ]; then step fe "$BUILD/bin/bench_fe" 200000; else step fe "$BUILD/bin/bench_fe" 1500000; fi
-if command -v ccx >/dev/null; then step fe-calculix bench/fe/ccx_funnel.sh "$BUILD/bin/piezoshell"; fi
+if command -v ccx >/dev/null; then PIEZOSHELL=$BUILD/bin/piezoshell step fe-calculix bench/fe/ccx_funnel.sh; fi
 # reduce: our Lanczos vs scipy eigsh on the same K, M
 if [ "$quick" = 1 ]; then step reduce "$py" bench/reduce/bench.py --build "$BUILD" --dof 20000 --k 20
 else step reduce "$py" bench/reduce/bench.py --build "$BUILD" --dof 100000 --k 20 50; fi
