@@ -94,3 +94,27 @@ measurements:
   P3: {direction: [-1, 0, 0]}
   P4: {direction: [0, -1, 0]}
 reduce: {modes: 3, participation_modes: 5, damping: 0.01, truth_fmax: 200}
+# The paper's three-frequency design (Sec. 3): additional dynamics at f1, f2,
+# f3 as one rotation block per tone (design order 6 + 6 = 12), Q = I(12x12),
+# R = 10, actuator A2R with sensor S2L, sampled at 1 kHz (32x the highest
+# tone; docs/design.md).  Qw: shaker force variance [N^2]; Rv: sensor noise
+# variance [V^2] (the ADC noise below).
+design: {T: 1.0e-3, actuators: [A2R], sensors: [S2L],
+         frequencies: [9.573, 23.333, 31.439], internal_model: rotation,
+         Q: identity, R: 10, Qw: 1.0, Rv: 1.0e-6}
+codegen: {numeric: fixed, coef_bits: 32, state_bits: 32, prefix: ctrl}
+hardware:
+  dac: {range: [-10, 10], bits: 16}
+  amplifier: {gain: 20, limit: 200}        # patch V per DAC V; patch V limit
+  sensor_conditioning: {gain: 1.0}
+  adc: {range: [-10, 10], bits: 16, noise_rms: 1.0e-3}
+  disturbance: {amplitude_max: 3.0}        # three 1 N sines at most
+# Control off for 5 s, then on (as the paper's Fig. 5); the sum of the three
+# sines at the design frequencies (Fig. 7).
+sim:
+  duration: 12
+  control_on: 5
+  excitation:
+    - {sine: 9.573, amplitude: 1.0}
+    - {sine: 23.333, amplitude: 1.0}
+    - {sine: 31.439, amplitude: 1.0}
