@@ -162,3 +162,56 @@ int rd_participation_yaml(pz_ctx *c, const rd_modes *md, int P,
     *out = root;
     return PZ_OK;
 }
+
+int rd_participation_add_energy(pz_ctx *c, pz_ynode *root,
+                                const char *const *patch_names,
+                                const pz_mat *energy, const double *area)
+{
+    int st = PZ_OK, k = energy->m, P = energy->n;
+    pz_mat *norm = NULL;
+    double *score = NULL;
+    pz_ynode *items;
+
+    if (P < 1 || P > 64)
+        return PZ_ERROR(c, PZ_ERR_INTERNAL, "participation energy: %d modes",
+                        P);
+    st = pz_mat_new(c, k, P, &norm);
+    if (st != PZ_OK) return st;
+    score = (double *)pz_calloc(c, (size_t)(k > 0 ? k : 1), sizeof *score);
+    if (score == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    for (int i = 0; i < P; i++) {                 /* per mode over patches */
+        double mx = 0.0;
+        for (int j = 0; j < k; j++)
+            if (PZ_AT(energy, j, i) > mx) mx = PZ_AT(energy, j, i);
+        for (int j = 0; j < k; j++) {
+            PZ_AT(norm, j, i) = mx > 0.0 ? PZ_AT(energy, j, i) / mx : 0.0;
+            score[j] += PZ_AT(norm, j, i) / P;
+        }
+    }
+    items = pz_ynode_at(root, "patches");
+    if (items == NULL) {
+        pz_ynode *m = pz_ynode_new_map(c);
+        st = m ? pz_ymap_set_at(c, root, "patches", m) : PZ_ERR_NOMEM;
+        if (st != PZ_OK) goto done;
+        items = pz_ynode_at(root, "patches");
+    }
+    for (int j = 0; j < k && st == PZ_OK; j++) {
+        pz_ynode *m;
+        st = rd_put_row(c, items, patch_names[j], "energy", energy, norm,
+                        score, j);
+        m = pz_ymap_get(items, patch_names[j]);
+        if (st == PZ_OK && area != NULL)
+            st = pz_ymap_set_real(c, m, "area_m2", area[j]);
+    }
+    if (st == PZ_OK)
+        st = pz_ymap_set_str(c, root, "definition_energy", "energy_abs(p,i) ="
+                             " phi_i' K_p phi_i / omega_i^2, the fraction of"
+                             " mode i's strain energy in patch p's region (its"
+                             " elements, all their layers); energy(p,i) ="
+                             " energy_abs / max_q energy_abs(q,i), score ="
+                             " mean over the modes; see docs/reduce.md");
+done:
+    pz_mat_free(c, &norm);
+    pz_free(c, score);
+    return st;
+}

@@ -26,10 +26,22 @@
 #include "core/stage.h"
 #include "core/yaml.h"
 #include "reduce/modes.h"
+#include "reduce/modeview.h"
 #include "reduce/participation.h"
 #include "reduce/ss.h"
 #include "reduce/stage.h"
 #include "rd_internal.h"
+#ifdef RD_HAVE_FE
+#include "fe/mesh.h"
+#include "fe/stage.h"
+#include "reduce/energy.h"
+/* fe's case reader lives in fe's stage object: referenced weakly, so that a
+ * program with its own fe_stage (tests/reduce/test_stage.c) links without
+ * it, and the energy overlap is then skipped with a note */
+#pragma weak fe_case_model_read
+#pragma weak fe_case_model_free
+#pragma weak fe_case_mesh
+#endif
 
 static const pz_keydef rd_keys[] = {
     {"reduce.modes", PZ_KEY_INT, "", NULL, 1, 1e6, 0, 0,
@@ -265,6 +277,130 @@ static int rd_damping_opts(pz_ctx *c, const pz_case *cs, int r,
                     " list of ratios, or rayleigh", where);
 }
 
+/* Mode pictures (reduce/modeview.h) from fe's mesh.vtu and dofmap.mtx:
+ * modes.vtu, modes.pvd, modes/, mode_<k>.png for the first RD_PICTURES
+ * modes; data.mode_view says what was written, or why nothing was (a
+ * model without a mesh, such as the synthetic one). */
+enum { RD_PICTURES = 6 };
+
+static int rd_stage_modeview(pz_ctx *c, const pz_stage_in *in,
+                             pz_stage_writer *w, const rd_modes *md,
+                             const pz_mat *dm, const char *dmname)
+{
+    pz_ynode *man = pz_stage_manifest(w);
+    rd_vtu_mesh *mesh = NULL;
+    pz_mat *U = NULL;
+    char *p = NULL;
+    int st, npng = 0;
+
+    if (!rd_fe_has(in, "mesh.vtu") || dm == NULL)
+        return pz_ymap_set_str(c, man, "data.mode_view.skipped", "fe wrote no"
+                               " mesh.vtu and dofmap.mtx (a model without a"
+                               " mesh): no modes.vtu, modes.pvd, pictures");
+    st = pz_stage_in_path(c, in, "mesh.vtu", &p);
+    if (st == PZ_OK) st = rd_vtu_mesh_read(c, p, &mesh);
+    if (st == PZ_OK) st = rd_modes_on_mesh(c, mesh, dm, dmname, md->Phi, &U);
+    if (st == PZ_OK)
+        st = rd_modes_view_write(c, pz_stage_dir(w), mesh, U, md->freq_hz,
+                                 md->number, RD_PICTURES, &npng);
+    if (st >= 0) {
+        pz_ynode *seq = pz_ynode_new_seq(c);
+        int s2 = pz_ymap_set_str(c, man, "data.mode_view.vtu", "modes.vtu");
+        if (s2 == PZ_OK) s2 = pz_ymap_set_str(c, man, "data.mode_view.pvd",
+                                              "modes.pvd");
+        if (s2 == PZ_OK) s2 = seq ? pz_ymap_set_at(c, man,
+                                    "data.mode_view.pictures", seq)
+                                  : PZ_ERR_NOMEM;
+        for (int i = 0; i < npng && s2 == PZ_OK; i++) {
+            char name[64];
+            snprintf(name, sizeof name, "mode_%d.png", md->number[i]);
+            s2 = pz_yseq_push(c, seq, pz_ynode_new_str(c, name));
+        }
+        if (s2 == PZ_OK && npng == 0)
+            s2 = pz_ymap_set_str(c, man, "data.mode_view.pictures_skipped",
+                                 "gnuplot missing or failed (see the"
+                                 " warning)");
+        if (s2 != PZ_OK) st = s2;
+    }
+    rd_vtu_mesh_free(c, &mesh);
+    pz_mat_free(c, &U);
+    pz_free(c, p);
+    return st;
+}
+
+#ifdef RD_HAVE_FE
+static int ends_with(const char *s, const char *t)
+{
+    size_t a = strlen(s), b = strlen(t);
+    return a >= b && strcmp(s + a - b, t) == 0;
+}
+
+/* The strain-energy overlap of the first P modes with each patch region
+ * (reduce/energy.h) into the participation tree part; the mesh is fe's
+ * mesh.msh (a .geo case) or the case's .msh (fe/ is fresh, so both are
+ * the ones fe assembled).  *note: why it was skipped (NULL: computed). */
+static int rd_stage_energy(pz_ctx *c, const pz_case *cs,
+                           const pz_stage_in *in, const rd_modes *md, int P,
+                           const pz_mat *dm, const char *dmname,
+                           const rd_names_t *pn, pz_ynode *part,
+                           const char **note)
+{
+    fe_case_model *cm = NULL;
+    fe_mesh *mesh = NULL;
+    pz_mat *E = NULL;
+    double *area = NULL;
+    char *p = NULL;
+    int st;
+
+    *note = NULL;
+    if (&fe_case_model_read == NULL || &fe_case_model_free == NULL ||
+        &fe_case_mesh == NULL) {
+        *note = "this program does not link fe's case reader";
+        return PZ_OK;
+    }
+    if (dm == NULL || pn->k < 1 || pz_case_node(cs, "patches") == NULL) {
+        *note = "no patches, mesh or dofmap.mtx in fe/";
+        return PZ_OK;
+    }
+    st = fe_case_model_read(c, cs, &cm);
+    if (st != PZ_OK) goto done;
+    if (cm->model.npatch != pn->k) {
+        st = PZ_ERROR(c, PZ_ERR_INPUT, "%s/manifest.yaml: fe wrote %d patches,"
+                      " the case has %d: fe artifacts are inconsistent",
+                      in->dir, pn->k, cm->model.npatch);
+        goto done;
+    }
+    for (int j = 0; j < pn->k; j++)
+        if (strcmp(cm->model.patch[j].name, pn->v[j]) != 0) {
+            st = PZ_ERROR(c, PZ_ERR_INPUT, "%s/manifest.yaml: patch %d is %s,"
+                          " the case's is %s: fe artifacts are inconsistent",
+                          in->dir, j + 1, pn->v[j], cm->model.patch[j].name);
+            goto done;
+        }
+    if (rd_fe_has(in, "mesh.msh")) {
+        st = pz_stage_in_path(c, in, "mesh.msh", &p);
+        if (st == PZ_OK) st = fe_mesh_read(c, p, &mesh);
+    } else if (!ends_with(cm->mesh_path, ".geo")) {
+        st = fe_case_mesh(c, cs, cm, in->dir, &mesh);
+    } else {
+        *note = "fe/ holds no mesh.msh for the case's .geo";
+        goto done;
+    }
+    if (st == PZ_OK)
+        st = rd_patch_energy(c, mesh, &cm->model, dm, dmname, md, P, &E, &area);
+    if (st == PZ_OK)
+        st = rd_participation_add_energy(c, part, (const char *const *)pn->v,
+                                         E, area);
+done:
+    pz_mat_free(c, &E);
+    pz_free(c, area);
+    pz_free(c, p);
+    fe_mesh_free(c, &mesh);
+    fe_case_model_free(c, &cm);
+    return st;
+}
+#endif
+
 int rd_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
                  pz_stage_writer *w)
 {
@@ -287,7 +423,8 @@ int rd_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     rd_ss_opts so, tso;
     rd_ss *ss = NULL, *ts = NULL;
     pz_ynode *part = NULL, *man;
-    char *path = NULL, *text = NULL;
+    char *path = NULL, *text = NULL, *dmname = NULL;
+    pz_mat *dm = NULL;
     size_t len = 0;
 
     /* ---- the case ---- */
@@ -497,12 +634,35 @@ int rd_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     st = rd_participation_yaml(c, md, npm, Bp, Cp, (const char *const *)pn.v,
                                Bu, (const char *const *)un.v, Cy,
                                (const char *const *)yn.v, &part);
+    if (st == PZ_OK && rd_fe_has(in, "dofmap.mtx"))
+        st = rd_read_dense(c, in, "dofmap.mtx", 1, &dm);
+    if (st == PZ_OK) {
+        const char *note = "reduce was built without fe";
+        int P = npm < md->r ? npm : md->r;
+        dmname = pz_asprintf(c, "%s/dofmap.mtx", in->dir);
+        if (dmname == NULL) st = PZ_ERR_NOMEM;
+        if (P > 64) P = 64;
+#ifdef RD_HAVE_FE
+        if (st == PZ_OK)
+            st = rd_stage_energy(c, cs, in, md, P, dm, dmname, &pn, part, &note);
+#endif
+        if (st == PZ_OK)
+            st = note ? pz_ymap_set_str(c, pz_stage_manifest(w),
+                                        "data.participation.energy_skipped",
+                                        note)
+                      : pz_ymap_set_at(c, pz_stage_manifest(w),
+                                       "data.participation.energy",
+                                       pz_ynode_new_plain(c, "true"));
+    }
     if (st == PZ_OK) st = pz_yaml_emit(c, part, &text, &len);
     if (st == PZ_OK) {
         path = pz_stage_path(c, w, "participation.yaml");
         st = path ? pz_write_file(c, path, text, len) : PZ_ERR_NOMEM;
     }
     if (st != PZ_OK) goto done;
+    st = rd_stage_modeview(c, in, w, md, dm, dmname);
+    if (st < 0) goto done;
+    st = PZ_OK;
 
     /* ---- manifest data ---- */
     man = pz_stage_manifest(w);
@@ -545,6 +705,8 @@ int rd_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
 done:
     pz_free(c, path);
     pz_free(c, text);
+    pz_free(c, dmname);
+    pz_mat_free(c, &dm);
     pz_ynode_free(c, part);
     rd_ss_free(c, &ss);
     rd_ss_free(c, &ts);

@@ -44,6 +44,16 @@ int rd_participation_yaml(pz_ctx *c, const rd_modes *modes, int P,
                           const char *const *act_names, const pz_mat *Cy,
                           const char *const *sens_names, pz_ynode **root);
 
+/* Add the strain-energy overlap (reduce/energy.h, rd_patch_energy) to the
+ * patches of a participation tree: for each patch j (row j of energy,
+ * npatch x P), patches.<name>.energy_abs (the fractions phi_i' K_p phi_i /
+ * omega_i^2), energy (normalized per mode over the patches, as drive),
+ * score_energy (their mean over the P modes) and area_m2 (area[j], may be
+ * NULL), and the root key definition_energy.  PZ_ERR_NOMEM. */
+int rd_participation_add_energy(pz_ctx *c, pz_ynode *root,
+                                const char *const *patch_names,
+                                const pz_mat *energy, const double *area);
+
 #ifdef __cplusplus
 }
 #endif
