@@ -16,13 +16,23 @@
  *   - the torsion mode (mode 2) has drive |phi' b| ~ 0 on pL + pR together
  *     by antisymmetry, yet half its energy in each: what the overlap adds.
  * Faults: a dofmap that does not fit, a patch group the mesh lacks.
+ * The stage on the plate case (meshes/plate, gmsh; skipped without it)
+ * writes the energies into participation.yaml and the mode pictures
+ * (modes.vtu, modes.pvd, modes/, mode_<k>.png) listed in its manifest.
  */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "pz_test.h"
+#include "core/case.h"
 #include "core/mm.h"
+#include "core/pipeline.h"
+#include "core/stage.h"
+#include "core/yaml.h"
+#include "fe/stage.h"
+#include "reduce/stage.h"
 #include "fe/model.h"
 #include "fe/shell.h"
 #include "../fe/fe_testmesh.h"
@@ -204,6 +214,69 @@ static void test_energy_faults(void **state)
     plate_free(c, &p);
 }
 
+static void test_plate_stage(void **state)
+{
+    pz_ctx *c = *state, rc;
+    pz_registry *reg = NULL;
+    pz_case *cs = NULL;
+    pz_stage_in *in = NULL;
+    pz_ydoc *doc = NULL;
+    char out[600], *path = NULL;
+    const pz_ynode *n;
+    int st;
+
+    if (system("gmsh --version > /dev/null 2>&1") != 0) {
+        print_message("gmsh not found: plate stage skipped\n");
+        skip();
+    }
+    pz_ctx_init(&rc);                  /* the registry outlives nothing here */
+    assert_int_equal(pz_registry_new(&rc, &reg), PZ_OK);
+    assert_int_equal(pz_registry_add(&rc, reg, "fe", fe_keys, fe_nkeys), PZ_OK);
+    assert_int_equal(pz_registry_add(&rc, reg, "reduce", rd_stage.keys,
+                                     rd_stage.nkeys), PZ_OK);
+    st = pz_case_load(c, pz_test_src("meshes/plate/plate.yaml"), NULL, 0, &cs);
+    if (st != PZ_OK) print_message("%s\n", c->msg);
+    assert_int_equal(st, PZ_OK);
+    st = pz_case_check(c, cs, reg);
+    assert_true(st >= 0);
+    pz_ctx_clear(c);
+    snprintf(out, sizeof out, "%s", pz_test_tmpdir("energy_plate"));
+    assert_true(pz_stage_execute(c, &fe_stage, cs, out, 1, NULL) >= 0);
+    assert_true(pz_stage_execute(c, &rd_stage, cs, out, 1, NULL) >= 0);
+    assert_int_equal(pz_stage_open(c, out, "reduce", &in), PZ_OK);
+    assert_string_equal(pz_stage_in_data(in, "mode_view.vtu")->str, "modes.vtu");
+    assert_string_equal(pz_stage_in_data(in, "mode_view.pvd")->str, "modes.pvd");
+    assert_string_equal(pz_stage_in_data(in, "participation.energy")->str,
+                        "true");
+    n = pz_stage_in_data(in, "mode_view.pictures");
+    if (system("command -v gnuplot > /dev/null 2>&1") == 0) {
+        assert_int_equal(n->n, 3);
+        assert_int_equal(pz_stage_in_path(c, in, "mode_1.png", &path), PZ_OK);
+        PZ_FREE(c, &path);
+    }
+    assert_int_equal(pz_stage_in_path(c, in, "modes/mode_3.vtu", &path), PZ_OK);
+    PZ_FREE(c, &path);
+    assert_int_equal(pz_stage_in_path(c, in, "participation.yaml", &path),
+                     PZ_OK);
+    assert_int_equal(pz_yaml_load_file(c, path, &doc), PZ_OK);
+    PZ_FREE(c, &path);
+    /* the patches' fractions: each in (0, 1), their area 50 x 25 mm */
+    n = pz_ynode_at(doc->root, "patches.A1_1.energy_abs");
+    assert_non_null(n);
+    assert_int_equal(n->n, 3);
+    for (int i = 0; i < 3; i++) {
+        double v = atof(n->vals[i]->str);
+        assert_true(v > 0 && v < 1);
+    }
+    assert_close(atof(pz_ynode_at(doc->root, "patches.S1_1.area_m2")->str),
+                 0.05 * 0.025, 1e-9, 0);
+    assert_non_null(pz_ynode_at(doc->root, "patches.S1_1.score_energy"));
+    pz_ydoc_free(c, &doc);
+    pz_stage_in_free(c, &in);
+    pz_case_free(c, &cs);
+    pz_registry_free(&rc, &reg);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -211,6 +284,8 @@ int main(void)
                                         pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_energy_faults, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_plate_stage, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

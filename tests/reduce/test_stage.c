@@ -181,6 +181,12 @@ static void test_stage_writes_artifacts(void **state)
     assert_string_equal(pz_stage_in_data(in, "truth.modes")->str, "10");
     assert_string_equal(pz_stage_in_data(in, "truth.static_correction")->str, "true");
     assert_int_equal(pz_stage_in_data(in, "zeta")->n, 3);
+    /* no mesh in this fe/: the pictures and the energy overlap are skipped,
+     * with a note */
+    assert_non_null(strstr(pz_stage_in_data(in, "mode_view.skipped")->str,
+                           "no mesh.vtu"));
+    assert_non_null(pz_stage_in_data(in, "participation.energy_skipped"));
+    assert_null(pz_stage_in_data(in, "mode_view.vtu"));
     assert_int_equal(pz_stage_in_path(c, in, "freq_hz.mtx", &p), PZ_OK);
     assert_int_equal(pz_mm_read_dense(c, p, &fq), PZ_OK);
     PZ_FREE(c, &p);
