@@ -24,7 +24,16 @@ geometry:
 materials:
   gfrp:
     type: isotropic
-    E: 20.0e9
+    # Calibrated (issue 4, item 9; fit A of docs/calibrate.md): E, the wall
+    # thickness and the bolts' axial spring kz were fitted together by
+    # `piezoshell calibrate` (reduce/src/calibrate.c, Levenberg-Marquardt)
+    # to 9.573, 23.333, 31.439 Hz matched to modes 1, 2, 4; fitted.yaml:
+    #   materials.gfrp.E = 10474089110.45922             (start 20e9)
+    #   sections.wall.layers.0.thickness = 0.005864902809892759  (start 4e-3)
+    #   supports.bolts.spring.2 = 1449437.439912486 N/m  (kz per bolt)
+    # -> 9.5730, 23.3330, 23.3888, 31.4390, 43.23 Hz.  10.5 GPa is the
+    # range of chopped-strand-mat GFRP (README).
+    E: 10474089110.45922
     nu: 0.3
     rho: 1900
     source: "glass-fibre/epoxy, quasi-isotropic woven laminate (README)"
@@ -39,7 +48,7 @@ materials:
 sections:
   wall:
     group: shell
-    layers: [{material: gfrp, thickness: 4.0e-3}]
+    layers: [{material: gfrp, thickness: 0.005864902809892759}]   # fit A
     top: {axis: [0, 0, 1], axis_point: [0, 0, 0], side: outward}
 patches:
   A1R_1: {material: sonox_p53, thickness: 0.2e-3}
@@ -85,15 +94,26 @@ channels:
   S1L: {role: sensor, patches: [S1L_1], output: voltage}
   S2L: {role: sensor, patches: [S2L_1], output: voltage}
   S3L: {role: sensor, patches: [S3L_1], output: voltage}
+# The four bolts: held laterally and in rotation, compliant axially (kz per
+# bolt node, fit A).  The funnel's axial mode on its mounts follows kz
+# alone; the 9.6 Hz mode and the 23 Hz pair follow the wall (E, h).
 supports:
-  bolts: {group: mounts, fix: [all]}
+  bolts: {group: mounts, fix: [ux, uy, rx, ry, rz],
+          spring: [0, 0, 1449437.439912486, 0, 0, 0]}
 shaker: {point: shaker, direction: [0, 1, 0]}
 measurements:
   P1: {direction: [1, 0, 0]}
   P2: {direction: [0, 1, 0]}
   P3: {direction: [-1, 0, 0]}
   P4: {direction: [0, -1, 0]}
-reduce: {modes: 3, participation_modes: 5, damping: 0.01, truth_fmax: 200}
+# FOUR modes below 35 Hz (fit A): 9.573, 23.333, 23.389 and 31.439 Hz.  The
+# square four-bolt pattern keeps the 23 Hz pair degenerate (its partner at
+# 23.39 Hz is mode 3), and nothing in funnel.geo breaks that symmetry, so
+# the paper's three modes are modes 1, 2, 4 (issue 4: "the design uses the
+# three the paper names").  The design model holds those three
+# (mode_list); the truth model keeps every mode below truth_fmax, the
+# partner included.
+reduce: {mode_list: [1, 2, 4], participation_modes: 5, damping: 0.01, truth_fmax: 200}
 # The paper's three-frequency design (Sec. 3): additional dynamics at f1, f2,
 # f3 as one rotation block per tone (design order 6 + 6 = 12), Q = I(12x12),
 # R = 10, actuator A2R with sensor S2L, sampled at 1 kHz (32x the highest
