@@ -10,6 +10,7 @@ add_library(pz_design
   src/analysis.c
   src/linalg.c
   src/design.c
+  src/truth.c
   src/stage.c
   )
 add_library(piezoshell::design ALIAS pz_design)

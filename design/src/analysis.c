@@ -2,7 +2,9 @@
  * responses and tone attenuation of a design (analysis.h).
  *
  * Sweep: 400 frequencies, logarithmic from min(0.1 Hz, 0.1 * lowest tone)
- * to 0.98 Nyquist, plus the design tones themselves; the margin crossings
+ * to 0.98 Nyquist, plus each design tone exactly and 4 points on either
+ * side of it (relative offsets 1e-3 to 1e-2), so that the closed-loop notch
+ * at every tone is resolved on the grid (and in freqresp.png); the margin crossings
  * found between grid points are refined by 50 bisection steps on the exact
  * loop transfer.  Crossings through a pole of the loop (the internal model
  * at the tones, |l| > 1e6) are not phase crossovers and are skipped.
@@ -14,6 +16,7 @@
 #include <float.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <lapacke.h>
@@ -296,6 +299,15 @@ done:
     return st;
 }
 
+/* points on either side of each tone on the sweep grid */
+#define DSN_TONE_SIDE 4
+
+static int cmp_double(const void *pa, const void *pb)
+{
+    double a = *(const double *)pa, b = *(const double *)pb;
+    return (a > b) - (a < b);
+}
+
 /* greedy matching distance between two spectra of the same size */
 static double spectra_distance(int n, const double *ar, const double *ai,
                                const double *br, const double *bi, int *used)
@@ -414,7 +426,7 @@ int dsn_analysis_run(pz_ctx *c, const pz_mat *Phi, const pz_mat *Gamma,
     for (i = 0; i < ntones; i++)
         if (0.1 * freqs[i] < fmin) fmin = 0.1 * freqs[i];
     fmax = 0.98 * 0.5 / T;
-    a->nf = 400 + ntones;         /* the log grid plus the exact tones */
+    a->nf = 400 + ntones * (1 + 2 * DSN_TONE_SIDE);  /* log grid, tones */
     a->ny = ny;
     a->nw = nw;
     a->f = (double *)pz_malloc(c, (size_t)a->nf, sizeof(double));
@@ -429,15 +441,21 @@ int dsn_analysis_run(pz_ctx *c, const pz_mat *Phi, const pz_mat *Gamma,
     }
     for (i = 0; i < 400; i++)
         a->f[i] = fmin * pow(fmax / fmin, (double)i / 399.0);
+    /* each exact tone, and DSN_TONE_SIDE points on either side of it at
+     * relative offsets 1e-3 .. 1e-2 (log spaced), so that the closed-loop
+     * notch at the tone has its shape on the grid, not one point */
+    q = 400;
     for (i = 0; i < ntones; i++) {
-        /* insert tone i into the sorted grid */
-        int pos = 400 + i;
-        while (pos > 0 && a->f[pos - 1] > freqs[i]) {
-            a->f[pos] = a->f[pos - 1];
-            pos--;
+        a->f[q++] = freqs[i];
+        for (j = 0; j < DSN_TONE_SIDE; j++) {
+            double rel = 1e-3 * pow(10.0, (double)j / (DSN_TONE_SIDE - 1));
+            a->f[q++] = freqs[i] * (1.0 - rel);
+            if (freqs[i] * (1.0 + rel) < 0.5 / T)
+                a->f[q++] = freqs[i] * (1.0 + rel);
         }
-        a->f[pos] = freqs[i];
     }
+    a->nf = q;
+    qsort(a->f, (size_t)a->nf, sizeof(double), cmp_double);
     for (i = 0; i < a->nf; i++) {
         if ((st = dsn_freq_mag(c, Phi, Eps, C, F, T, a->f[i],
                                a->ol + (size_t)i * ny * nw)) != PZ_OK)

@@ -18,6 +18,7 @@
 #include "core/stage.h"
 #include "core/yaml.h"
 #include "design/design.h"
+#include "design/truth.h"
 
 #define INF HUGE_VAL
 
@@ -52,6 +53,10 @@ const pz_keydef dsn_keys[] = {
     {"design.plots", PZ_KEY_BOOL, "", "true", 0, 0, 0, 0,
      "write freqresp.png (disturbance to sensor, open and closed loop) with "
      "gnuplot; a warning when gnuplot is missing"},
+    {"design.truth_check", PZ_KEY_STRING, "", "error", 0, 0, 0, 0,
+     "close the loop with reduce/truth/ (all modes to truth_fmax, static "
+     "correction): error (an unstable loop is refused, exit 2), warn, or "
+     "off"},
 };
 const int dsn_nkeys = (int)(sizeof(dsn_keys) / sizeof(dsn_keys[0]));
 
@@ -300,6 +305,7 @@ static int write_plots(pz_ctx *c, pz_stage_writer *w, const dsn_design *d)
     char *dat = NULL, *gp = NULL, *png = NULL, *buf = NULL;
     size_t cap, len = 0;
     int st = PZ_OK, i, j, npair = a->ny * a->nw, rc;
+    double floor_ = 0.0;
     dat = pz_stage_path(c, w, "freqresp.dat");
     gp = pz_stage_path(c, w, "freqresp.gp");
     png = pz_stage_path(c, w, "freqresp.png");
@@ -321,23 +327,33 @@ static int write_plots(pz_ctx *c, pz_stage_writer *w, const dsn_design *d)
         len += (size_t)snprintf(buf + len, cap - len, "\n");
     }
     if ((st = pz_write_file(c, dat, buf, len)) != PZ_OK) goto done;
+    /* the plot's floor: 1e-9 of the largest open-loop response; a
+     * closed-loop notch deeper than that (the internal model rejects its
+     * tone exactly, often to 0, which a log axis would drop) is drawn down
+     * to the floor, so that every tone's notch is visible */
+    for (i = 0; i < a->nf * npair; i++)
+        if (a->ol[i] > floor_) floor_ = a->ol[i];
+    floor_ = floor_ > 0.0 ? 1e-9 * floor_ : 1e-30;
     len = (size_t)snprintf(buf, cap,
                            "set terminal pngcairo size 1000,640\n"
                            "set output 'freqresp.png'\n"
-                           "set logscale xy\nset grid\n"
+                           "set logscale xy\nset grid\nset format y '%%g'\n"
                            "set xlabel 'frequency [Hz]'\n"
                            "set ylabel '|y / w| [V/N]'\n"
                            "set title 'disturbance to sensor: open and "
                            "closed loop (T = %g s)'\n"
-                           "set key outside right\nplot ", d->T);
+                           "set key outside right\n"
+                           "fl = %.3e\nset yrange [fl:*]\nplot ", d->T,
+                           floor_);
     for (j = 0; j < npair; j++)
         len += (size_t)snprintf(buf + len, cap - len,
-                                "%s'freqresp.dat' using 1:%d with lines title "
-                                "'y%d w%d open', '' using 1:%d with lines "
+                                "%s'freqresp.dat' using 1:($%d > fl ? $%d : "
+                                "fl) with lines title 'y%d w%d open', '' "
+                                "using 1:($%d > fl ? $%d : fl) with lines "
                                 "title 'y%d w%d closed'", j ? ", " : "",
-                                2 + 2 * j,
+                                2 + 2 * j, 2 + 2 * j,
                                 j % a->ny + 1, j / a->ny + 1, 3 + 2 * j,
-                                j % a->ny + 1, j / a->ny + 1);
+                                3 + 2 * j, j % a->ny + 1, j / a->ny + 1);
     len += (size_t)snprintf(buf + len, cap - len, "\n");
     if ((st = pz_write_file(c, gp, buf, len)) != PZ_OK) goto done;
     rc = run_gnuplot(c, pz_stage_dir(w), "freqresp.gp");
@@ -442,6 +458,124 @@ static int dare_node(pz_ctx *c, pz_ynode *map, const char *prefix,
     return pz_ymap_set_int(c, map, k, i->sda_iterations);
 }
 
+/* ---- the truth check -------------------------------------------------- */
+
+typedef struct truth_rec {
+    int done;              /* 1: the check ran                             */
+    dsn_truth_result r;
+    int modes;             /* truth modes (n / 2)                          */
+    double fmax_truth;     /* highest truth mode, Hz (0: unknown)          */
+    double fmax_design;    /* highest design-model mode, Hz (0: unknown)   */
+    int static_corr;       /* truth D nonzero                              */
+} truth_rec;
+
+static double max_entry(const pz_mat *A)
+{
+    double m = 0.0;
+    int i;
+    if (A == NULL) return 0.0;
+    for (i = 0; i < A->m * A->n; i++)
+        if (A->x[i] > m) m = A->x[i];
+    return m;
+}
+
+/* the loop of reduce/truth/ with the controller (truth.h); PZ_OK when there
+ * is no truth model (tr->done = 0) */
+static int dsn_stage_truth(pz_ctx *c, const pz_stage_in *in, const char *mode,
+                       const dsn_design *d, const char *const *acts,
+                       const char *const *sens, truth_rec *tr)
+{
+    pz_mat *A = NULL, *B = NULL, *C = NULL, *D = NULL, *ft = NULL,
+           *fd = NULL;
+    const pz_ynode *files = pz_ymap_get(in->manifest->root, "files");
+    char al[256], sl[256];
+    int st = PZ_OK, i;
+    size_t len;
+    memset(tr, 0, sizeof(*tr));
+    if (strcmp(mode, "off") == 0 || pz_ymap_get(files, "truth/A.mtx") == NULL)
+        return PZ_OK;
+    if ((st = read_mat(c, in, "truth/A.mtx", 0, &A)) != PZ_OK) goto done;
+    if ((st = read_mat(c, in, "truth/B.mtx", 0, &B)) != PZ_OK) goto done;
+    if ((st = read_mat(c, in, "truth/C.mtx", 0, &C)) != PZ_OK) goto done;
+    if ((st = read_mat(c, in, "truth/D.mtx", 1, &D)) != PZ_OK) goto done;
+    if ((st = read_mat(c, in, "truth/freq_hz.mtx", 1, &ft)) != PZ_OK)
+        goto done;
+    if ((st = read_mat(c, in, "freq_hz.mtx", 1, &fd)) != PZ_OK) goto done;
+    if ((st = dsn_truth_loop(c, A, B, C, D, d->iu, d->nu, d->iy, d->ny, d->T,
+                             d->ctrl, &tr->r)) != PZ_OK)
+        goto done;
+    tr->done = 1;
+    tr->modes = A->n / 2;
+    tr->fmax_truth = max_entry(ft);
+    tr->fmax_design = max_entry(fd);
+    tr->static_corr = D != NULL && pz_mat_norm_max(D) > 0.0;
+    if (tr->r.rho < 1.0) goto done;
+    al[0] = sl[0] = '\0';
+    for (i = 0, len = 0; i < d->nu && len + 8 < sizeof(al); i++)
+        len += (size_t)snprintf(al + len, sizeof(al) - len, "%s%s",
+                                i ? ", " : "", acts[i]);
+    for (i = 0, len = 0; i < d->ny && len + 8 < sizeof(sl); i++)
+        len += (size_t)snprintf(sl + len, sizeof(sl) - len, "%s%s",
+                                i ? ", " : "", sens[i]);
+    {
+        const char *fmt =
+            "design.truth_check: the controller destabilizes the truth model"
+            " (%s/truth: %d modes to %.5g Hz%s): closed-loop spectral radius"
+            " %.6g >= 1, %d unstable pole(s), the worst %s %.5g Hz (|z| = "
+            "%.9g) -- spillover from the modes the design model (%d modes to"
+            " %.5g Hz) leaves out.  Design on more modes (reduce.modes), "
+            "lower the estimator bandwidth (a larger design.Rv or a smaller "
+            "design.Qw), or choose other channels than design.actuators "
+            "[%s], design.sensors [%s] (docs/design.md, 'Spillover'); "
+            "design.truth_check: warn keeps the design anyway";
+        const char *what = tr->r.im > 0.0 ? "pole pair at" : "real pole, at";
+        if (strcmp(mode, "warn") == 0)
+            st = PZ_WARN(c, fmt, in->dir, tr->modes, tr->fmax_truth,
+                         tr->static_corr ? ", static correction" : "",
+                         tr->r.rho, tr->r.unstable, what, tr->r.freq_hz,
+                         tr->r.rho, d->n / 2, tr->fmax_design, al, sl);
+        else
+            st = PZ_ERROR(c, PZ_ERR_INPUT, fmt, in->dir, tr->modes,
+                          tr->fmax_truth,
+                          tr->static_corr ? ", static correction" : "",
+                          tr->r.rho, tr->r.unstable, what, tr->r.freq_hz,
+                          tr->r.rho, d->n / 2, tr->fmax_design, al, sl);
+    }
+done:
+    pz_mat_free(c, &A); pz_mat_free(c, &B); pz_mat_free(c, &C);
+    pz_mat_free(c, &D); pz_mat_free(c, &ft); pz_mat_free(c, &fd);
+    return st;
+}
+
+/* truth.* in a map (manifest data or analysis.yaml) */
+static int truth_node(pz_ctx *c, pz_ynode *map, const char *prefix,
+                      const char *mode, const truth_rec *tr)
+{
+    char k[128];
+    int st;
+    snprintf(k, sizeof(k), "%s.check", prefix);
+    if ((st = pz_ymap_set_str(c, map, k, mode)) != PZ_OK) return st;
+    if (!tr->done) {
+        snprintf(k, sizeof(k), "%s.checked", prefix);
+        return pz_ymap_set_at(c, map, k, pz_ynode_new_plain(c, "false"));
+    }
+    snprintf(k, sizeof(k), "%s.spectral_radius", prefix);
+    if ((st = pz_ymap_set_real(c, map, k, tr->r.rho)) != PZ_OK) return st;
+    snprintf(k, sizeof(k), "%s.stable", prefix);
+    if ((st = pz_ymap_set_at(c, map, k, pz_ynode_new_plain(
+             c, tr->r.rho < 1.0 ? "true" : "false"))) != PZ_OK)
+        return st;
+    snprintf(k, sizeof(k), "%s.unstable_poles", prefix);
+    if ((st = pz_ymap_set_int(c, map, k, tr->r.unstable)) != PZ_OK) return st;
+    snprintf(k, sizeof(k), "%s.worst_pole_freq_hz", prefix);
+    if ((st = pz_ymap_set_real(c, map, k, tr->r.freq_hz)) != PZ_OK) return st;
+    snprintf(k, sizeof(k), "%s.modes", prefix);
+    if ((st = pz_ymap_set_int(c, map, k, tr->modes)) != PZ_OK) return st;
+    snprintf(k, sizeof(k), "%s.static_correction", prefix);
+    return pz_ymap_set_at(c, map, k, pz_ynode_new_plain(
+        c, tr->static_corr ? "true" : "false"));
+}
+
 static int dsn_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
                          pz_stage_writer *w)
 {
@@ -451,7 +585,9 @@ static int dsn_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     pz_stage_in *in = NULL;
     pz_mat *A = NULL, *B = NULL, *E = NULL, *C = NULL, *D = NULL, *F = NULL;
     chanlist ins, outs;
-    const char **acts = NULL, **sens = NULL, *form = NULL, *solver = NULL;
+    const char **acts = NULL, **sens = NULL, *form = NULL, *solver = NULL,
+               *tmode = NULL;
+    truth_rec tr;
     double *freqs = NULL, *multd = NULL, *qv = NULL, *rv = NULL, *qwv = NULL,
            *rvv = NULL;
     int *mult = NULL, nfreq = 0, nmult = 0, st = PZ_OK, rst = PZ_OK, i, q,
@@ -460,6 +596,7 @@ static int dsn_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     pz_ynode *man, *an = NULL, *tones = NULL, *x = NULL;
     memset(&ins, 0, sizeof(ins));
     memset(&outs, 0, sizeof(outs));
+    memset(&tr, 0, sizeof(tr));
     dsn_options_init(&o);
     /* the case */
     TRY(pz_case_real(c, cs, "design.T", &o.T));
@@ -511,6 +648,14 @@ static int dsn_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     }
     TRY(pz_case_real(c, cs, "design.eig_tolerance", &o.im_rtol));
     TRY(pz_case_bool(c, cs, "design.plots", &plots));
+    TRY(pz_case_string(c, cs, "design.truth_check", &tmode));
+    pz_case_where(cs, "design.truth_check", where, sizeof(where));
+    if (strcmp(tmode, "error") != 0 && strcmp(tmode, "warn") != 0
+        && strcmp(tmode, "off") != 0) {
+        st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: design.truth_check = %s: use "
+                      "error, warn or off", where, tmode);
+        goto done;
+    }
     TRY(read_weight(c, cs, "design.Q", "identity", &o.Q, &qv, qtext,
                     sizeof(qtext)));
     TRY(read_weight(c, cs, "design.R", "10", &o.R, &rv, rtext,
@@ -538,6 +683,11 @@ static int dsn_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     m.where = in->dir;
     rst = dsn_design_run(c, &m, &o, &d);
     if (rst < 0) { st = rst; goto done; }
+    /* spillover: the controller against reduce/truth/ */
+    st = dsn_stage_truth(c, in, tmode, d, acts, sens, &tr);
+    if (st < 0) goto done;
+    if (st == PZ_WARNING) rst = PZ_WARNING;
+    st = PZ_OK;
     /* artifacts */
     TRY(write_mat(c, w, "Phi.mtx", d->Phi, "Phi = e^{AT} (2.2)"));
     TRY(write_mat(c, w, "Gamma.mtx", d->Gamma,
@@ -568,6 +718,7 @@ static int dsn_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
                   "Kalman a-priori covariance, fixed point of (2.12)"));
     if (d->an != NULL) {
         TRY(dsn_analysis_yaml(c, d->an, &an));
+        TRY(truth_node(c, an, "truth", tmode, &tr));
         TRY(write_yaml(c, w, "analysis.yaml", an,
                        "# design: closed-loop analysis (docs/design.md)\n"));
         if (plots) {
@@ -642,6 +793,7 @@ static int dsn_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
         TRY(pz_ymap_set_real(c, man, "data.closed_loop.attenuation_max_ratio",
                              d->an->max_ratio));
     }
+    TRY(truth_node(c, man, "data.truth", tmode, &tr));
     st = rst;   /* PZ_OK or PZ_WARNING */
 done:
     pz_ynode_free(c, an);
@@ -667,7 +819,8 @@ const pz_stage_def dsn_stage = {
     "Ac Bc Cc Dc Bcu P M .mtx and analysis.yaml (paper eq. 2.1-2.12).\n"
     "Keys: design.T, actuators, sensors, frequencies, multiplicity,\n"
     "internal_model (rotation|companion), Q, R, Qw, Rv, solver (qz|sda),\n"
-    "eig_tolerance, plots.  See docs/design.md.",
+    "eig_tolerance, plots, truth_check (error|warn|off).  See\n"
+    "docs/design.md.",
     1,
     dsn_sections,
     dsn_upstream,

@@ -148,19 +148,38 @@ static void test_stage_paper(void **state)
         assert_int_equal(pz_stage_in_path(c, in, "analysis.yaml", &p), PZ_OK);
         pz_free(c, p);
     }
+    /* the truth check ran and passed (synthetic truth: 20 modes) */
+    n = pz_stage_in_data(in, "truth.stable");
+    assert_non_null(n);
+    assert_string_equal(n->str, "true");
+    n = pz_stage_in_data(in, "truth.modes");
+    assert_non_null(n);
+    assert_string_equal(n->str, "20");
+    n = pz_stage_in_data(in, "truth.spectral_radius");
+    assert_non_null(n);
+    assert_true(strtod(n->str, NULL) < 1.0);
     pz_stage_in_free(c, &in);
     /* unchanged inputs: skipped */
     st = run_case(c, dir, case_paper, NULL, 0, &ran);
     assert_int_equal(st, PZ_OK);
     assert_int_equal(ran, 0);
-    /* an override re-runs it: the companion form, ill-conditioned */
+    /* an override re-runs it: the companion form, ill-conditioned; its
+     * gain (Q = I in companion coordinates) spills over on the synthetic
+     * truth (radius 1.50357 at 147.3 Hz with scipy's gain,
+     * bench/design/spillover_oracle.py): refused, and kept with 'warn' */
     {
-        static const char *const ov[1] = {"design.internal_model=companion"};
-        st = run_case(c, dir, case_paper, ov, 1, &ran);
+        static const char *const ov[2] = {"design.internal_model=companion",
+                                          "design.truth_check=warn"};
+        assert_status_msg(c, run_case(c, dir, case_paper, ov, 1, &ran),
+                          PZ_ERR_INPUT, "truth model|spectral radius 1.5035|"
+                          "147.3");
+        pz_ctx_clear(c);
+        st = run_case(c, dir, case_paper, ov, 2, &ran);
         if (st < 0) print_error("%s\n", c->msg);
         assert_int_equal(st, PZ_WARNING);
         assert_int_equal(ran, 1);
         assert_non_null(strstr(c->warnings, "significant digits"));
+        assert_non_null(strstr(c->warnings, "destabilizes the truth model"));
         pz_ctx_clear(c);
     }
 }
@@ -225,10 +244,75 @@ static void test_stage_bad_case(void **state)
     pz_ctx_clear(c);
 }
 
+/* The truth check (design.truth_check) at the stage: a design built to
+ * spill over -- the paper's A2R/S2L design with a 100x too optimistic
+ * sensor noise (Rv = 1e-8 V^2: an estimator bandwidth that reaches the
+ * synthetic truth's modes at 37.8-48.9 Hz), radius 1.00144 at 49.4 Hz by an
+ * independent scipy evaluation (bench/design/spillover_oracle.py) -- is
+ * refused with exit 2 and a message naming the radius, the frequency and
+ * the remedies; 'warn' keeps it with a warning and records it; 'off' does
+ * not look; a larger Rv (option b of docs/design.md) makes it stable. */
+static void test_stage_truth_check(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    const char *dir = pz_test_tmpdir("stage_truth");
+    char out[1024];
+    pz_stage_in *in = NULL;
+    const pz_ynode *n;
+    int st, ran = 0;
+    static const char *const ov_rv[1] = {"design.Rv=1.0e-8"};
+    static const char *const ov_warn[2] = {"design.Rv=1.0e-8",
+                                           "design.truth_check=warn"};
+    static const char *const ov_off[2] = {"design.Rv=1.0e-8",
+                                          "design.truth_check=off"};
+    static const char *const ov_bad[1] = {"design.truth_check=maybe"};
+    snprintf(out, sizeof(out), "%s/out", dir);
+    copy_reduce(c, out);
+    assert_status_msg(c, run_case(c, dir, case_paper, ov_rv, 1, &ran),
+                      PZ_ERR_INPUT,
+                      "design.truth_check|destabilizes the truth model|"
+                      "spectral radius 1.00144|pole pair at 49.38|20 modes|spillover|"
+                      "reduce.modes|design.Rv|design.Qw|design.sensors [S2L]|"
+                      "warn");
+    pz_ctx_clear(c);
+    st = run_case(c, dir, case_paper, ov_warn, 2, &ran);
+    if (st < 0) print_error("%s\n", c->msg);
+    assert_int_equal(st, PZ_WARNING);
+    assert_int_equal(ran, 1);
+    assert_non_null(strstr(c->warnings, "destabilizes the truth model"));
+    pz_ctx_clear(c);
+    assert_int_equal(pz_stage_open(c, out, "design", &in), PZ_OK);
+    n = pz_stage_in_data(in, "truth.stable");
+    assert_non_null(n);
+    assert_string_equal(n->str, "false");
+    n = pz_stage_in_data(in, "truth.spectral_radius");
+    assert_non_null(n);
+    assert_close(strtod(n->str, NULL), 1.001440, 0, 2e-6);
+    n = pz_stage_in_data(in, "truth.worst_pole_freq_hz");
+    assert_non_null(n);
+    assert_close(strtod(n->str, NULL), 49.4, 0, 0.05);
+    pz_stage_in_free(c, &in);
+    st = run_case(c, dir, case_paper, ov_off, 2, &ran);
+    assert_int_equal(st, PZ_OK);
+    assert_int_equal(pz_stage_open(c, out, "design", &in), PZ_OK);
+    n = pz_stage_in_data(in, "truth.checked");
+    assert_non_null(n);
+    assert_string_equal(n->str, "false");
+    pz_stage_in_free(c, &in);
+    /* the paper's Rv = 1e-6 (a lower estimator bandwidth) is stable */
+    assert_int_equal(run_case(c, dir, case_paper, NULL, 0, &ran), PZ_OK);
+    assert_status_msg(c, run_case(c, dir, case_paper, ov_bad, 1, &ran),
+                      PZ_ERR_INPUT, "design.truth_check|maybe|error, warn");
+    pz_ctx_clear(c);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_stage_paper, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_stage_truth_check,
+                                        pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_stage_bad_case,
                                         pz_test_ctx_setup,
