@@ -36,6 +36,35 @@ void pz_ctx_clear(pz_ctx *c)
     c->src_line = 0;
 }
 
+/* Messages are one line: control characters that came from an input (a
+ * key with a line break in it, say) are written as escapes, \n or \xNN. */
+static void pz_msg_one_line(char *msg, size_t size)
+{
+    char tmp[PZ_MSG_LEN];
+    size_t i, o = 0;
+    int any = 0;
+    for (i = 0; msg[i] != '\0'; i++)
+        if ((unsigned char)msg[i] < 0x20 || msg[i] == 0x7f) any = 1;
+    if (!any) return;
+    for (i = 0; msg[i] != '\0' && o + 5 < sizeof(tmp); i++) {
+        unsigned char ch = (unsigned char)msg[i];
+        if (ch == '\n') {
+            tmp[o++] = '\\';
+            tmp[o++] = 'n';
+        } else if (ch == '\t') {
+            tmp[o++] = '\\';
+            tmp[o++] = 't';
+        } else if (ch < 0x20 || ch == 0x7f) {
+            snprintf(tmp + o, 5, "\\x%02x", ch);
+            o += 4;
+        } else {
+            tmp[o++] = (char)ch;
+        }
+    }
+    tmp[o] = '\0';
+    snprintf(msg, size, "%s", tmp);
+}
+
 int pz_error_at(pz_ctx *c, int st, const char *func, const char *file,
                 int line, const char *fmt, ...)
 {
@@ -52,6 +81,7 @@ int pz_error_at(pz_ctx *c, int st, const char *func, const char *file,
     va_start(ap, fmt);
     vsnprintf(c->msg + k, sizeof(c->msg) - k, fmt, ap);
     va_end(ap);
+    pz_msg_one_line(c->msg, sizeof(c->msg));
     if (c->handler != NULL) c->handler(c, c->handler_data);
     return st;
 }
@@ -63,11 +93,15 @@ int pz_warn_at(pz_ctx *c, const char *func, const char *fmt, ...)
     if (c == NULL) return PZ_WARNING;
     k = strlen(c->warnings);
     if (k + 2 < sizeof(c->warnings)) {
-        snprintf(c->warnings + k, sizeof(c->warnings) - k, "%s: ", func);
-        k = strlen(c->warnings);
+        char line[PZ_MSG_LEN];
+        size_t n;
+        snprintf(line, sizeof(line), "%s: ", func);
+        n = strlen(line);
         va_start(ap, fmt);
-        vsnprintf(c->warnings + k, sizeof(c->warnings) - k, fmt, ap);
+        vsnprintf(line + n, sizeof(line) - n, fmt, ap);
         va_end(ap);
+        pz_msg_one_line(line, sizeof(line));
+        snprintf(c->warnings + k, sizeof(c->warnings) - k, "%s", line);
         k = strlen(c->warnings);
         if (k + 1 < sizeof(c->warnings)) {
             c->warnings[k] = '\n';

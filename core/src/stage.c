@@ -641,13 +641,23 @@ static int pz_stage_verify(pz_ctx *c, const char *dir, const char *stage,
                             name);
         p = pz_asprintf(c, "%s/%s", dir, name);
         if (p == NULL) return PZ_ERR_NOMEM;
-        if (access(p, R_OK) != 0) {
-            st = PZ_ERROR(c, PZ_ERR_INPUT,
-                          "%s: %s is listed in the manifest but missing "
-                          "(the folder is incomplete or was changed)",
-                          dir, name);
-            pz_free(c, p);
-            return st;
+        {
+            struct stat fsb;
+            if (stat(p, &fsb) != 0 || access(p, R_OK) != 0) {
+                st = PZ_ERROR(c, PZ_ERR_INPUT,
+                              "%s: %s is listed in the manifest but missing "
+                              "(the folder is incomplete or was changed)",
+                              dir, name);
+                pz_free(c, p);
+                return st;
+            }
+            if (!S_ISREG(fsb.st_mode)) {
+                st = PZ_ERROR(c, PZ_ERR_INPUT,
+                              "%s: %s is listed in the manifest as a file "
+                              "but is not a regular file", where, name);
+                pz_free(c, p);
+                return st;
+            }
         }
         st = pz_hash_file(c, p, &h, &bytes);
         pz_free(c, p);

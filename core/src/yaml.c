@@ -556,6 +556,28 @@ static int yp_syntax(yparse *s)
         return PZ_ERROR_FN(s->c, PZ_ERR_NOMEM, "pz_yaml_load",
                            "%s: libyaml ran out of memory",
                         s->name);
+    if (p->error == YAML_READER_ERROR) {
+        /* libyaml's reader (bad UTF-8, control characters) reports a byte
+         * offset, not a mark: turn it into a line and column. */
+        yaml_mark_t m;
+        size_t i, off = p->problem_offset < s->len ? p->problem_offset
+                                                   : s->len;
+        m.index = off;
+        m.line = 0;
+        m.column = 0;
+        for (i = 0; i < off; i++) {
+            if (s->buf[i] == '\n') {
+                m.line++;
+                m.column = 0;
+            } else if (((unsigned char)s->buf[i] & 0xc0) != 0x80) {
+                m.column++;
+            }
+        }
+        if (p->problem_value >= 0 && p->problem_value <= 0xff)
+            return yp_fail(s, m, "%s (byte 0x%02x)", prob,
+                           (unsigned)p->problem_value);
+        return yp_fail(s, m, "%s", prob);
+    }
     if (yp_is_tab(s, p->problem_mark))
         hint = " (a tab: YAML indents with spaces only)";
     if (p->context != NULL) {
@@ -1014,14 +1036,25 @@ static void yb_quoted(ybuf *b, const char *s)
     yb_put(b, "\"", 1);
 }
 
+/* Length of s as the emitter may write it: the worst case of quoting and
+ * escaping (a control byte becomes up to 4 characters, quotes add 2), so
+ * that the limit below holds for what a reader sees. */
+static size_t yb_emitted_len(const char *s)
+{
+    size_t n = 2;
+    for (; *s != '\0'; s++)
+        n += ((unsigned char)*s < 0x20 || *s == '"' || *s == '\\') ? 4 : 1;
+    return n;
+}
+
 static void yb_scalar(ybuf *b, const pz_ynode *n, int is_key)
 {
-    if (is_key && strlen(n->str) > PZ_YAML_MAX_KEY) {
+    if (is_key && yb_emitted_len(n->str) > PZ_YAML_MAX_KEY) {
         if (b->st == PZ_OK)
             b->st = PZ_ERROR_FN(b->c, PZ_ERR_INPUT, "pz_yaml_emit",
-                             "cannot write a key of %zu bytes (at most %d): "
-                             "'%.40s...'", strlen(n->str), PZ_YAML_MAX_KEY,
-                             n->str);
+                             "cannot write a key of %zu bytes (at most %d "
+                             "once quoted and escaped): '%.40s...'",
+                             strlen(n->str), PZ_YAML_MAX_KEY, n->str);
         return;
     }
     if (plain_safe(n->str) && !(n->quoted && reads_as_nonstring(n->str)))

@@ -1121,7 +1121,8 @@ static int finish(parser *ps, fe_mesh **out)
 
     /* groups: sort memberships by (dim, tag, element) */
     for (k = 0; k < ps->nmem; k++) ps->mem[k].e = remap[ps->mem[k].e];
-    qsort(ps->mem, ps->nmem, sizeof(member), cmp_member);
+    if (ps->nmem > 1)   /* qsort(NULL, 0, ...) is undefined behaviour */
+        qsort(ps->mem, ps->nmem, sizeof(member), cmp_member);
     {
         size_t a = 0, ng = 0;
         while (a < ps->nmem) {

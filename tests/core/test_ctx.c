@@ -24,6 +24,17 @@ static void test_error_keeps_root_cause(void **state)
     assert_string_equal(c->msg, "");
 }
 
+/* Messages stay on one line whatever the input put in them. */
+static void test_message_one_line(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    PZ_ERROR(c, PZ_ERR_INPUT, "unknown section '%s'", "desi\ngn\x01");
+    assert_null(strchr(c->msg, '\n'));
+    assert_non_null(strstr(c->msg, "'desi\\ngn\\x01'"));
+    PZ_WARN(c, "key '%s'", "a\tb");
+    assert_non_null(strstr(c->warnings, "key 'a\\tb'\n"));
+}
+
 static void test_warning_sets_status(void **state)
 {
     pz_ctx *c = (pz_ctx *)*state;
@@ -121,6 +132,9 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_error_keeps_root_cause,
+                                        pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_message_one_line,
                                         pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_warning_sets_status,
