@@ -790,6 +790,10 @@ int fe_case_mesh(pz_ctx *c, const pz_case *cs, const fe_case_model *cm,
         goto done;
     }
     st = fe_mesh_read(c, out, mesh);
+    /* gmsh's log holds wall-clock times and dates: kept, it would make the
+     * stage's bytes (and so every downstream input record) differ between
+     * two runs of the same case.  It only serves to quote errors. */
+    if (st == PZ_OK) unlink(log);
 done:
     if (argv)
         for (k = 9; k < na; k += 3)
