@@ -10,7 +10,7 @@
  *   dofmap.mtx                     n x 2 array: node tag, component 1-6
  *   mesh.vtu                       the shell mesh (VTK XML), sections and
  *                                  patches as cell data
- *   mesh.msh, gmsh.log             when the case names a .geo
+ *   mesh.msh                       when the case names a .geo
  *   manifest data: ndof, nnode, nelem, free, mass, area, inputs
  *   {u1: "A1L [V]"}, disturbances {w1: "shaker [N]"}, outputs
  *   {y1: "S1L [V]" | "[C]"}, measurements {m1: "P1 [m]"}, patches
@@ -67,7 +67,7 @@ int fe_case_model_read(pz_ctx *c, const pz_case *cs, fe_case_model **cm);
 void fe_case_model_free(pz_ctx *c, fe_case_model **cm);
 
 /* The mesh of the case: read the .msh, or mesh the .geo with gmsh into
- * folder dir (mesh.msh, gmsh.log), passing every geometry.* value with
+ * folder dir (mesh.msh; gmsh.log only while it runs), passing every geometry.* value with
  * -setnumber.  PZ_ERR_INPUT when gmsh fails (naming its log), or the file
  * is missing. */
 int fe_case_mesh(pz_ctx *c, const pz_case *cs, const fe_case_model *cm,
