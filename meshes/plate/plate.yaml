@@ -34,3 +34,20 @@ shaker: {point: shaker, direction: [0, 0, 1]}
 measurements:
   P1: {direction: [0, 0, 1]}
 reduce: {modes: 3, damping: 0.01}
+# The later stages, so that the plate runs the whole pipeline in seconds
+# (a fast case for tests): one tone at the first mode, 2 kHz sampling.
+# Rv = 1e-2 V^2 (a slow estimator): with Rv = 1e-6 the loop is unstable
+# against the truth model, whose static correction (the patch-to-patch
+# feedthrough of the truncated modes) the design model leaves out
+# (design.truth_check, docs/design.md 'Spillover').
+design: {T: 5.0e-4, actuators: [A1], sensors: [S1], frequencies: [19.1],
+         Q: identity, R: 10, Qw: 1.0, Rv: 1.0e-2}
+codegen: {numeric: fixed, coef_bits: 32, state_bits: 32, prefix: plate}
+hardware:
+  adc: {range: [-10, 10], bits: 16, noise_rms: 1.0e-3}
+  disturbance: {amplitude_max: 1.0}
+sim:
+  duration: 8
+  control_on: 3
+  excitation:
+    - {sine: 19.1, amplitude: 0.1}
