@@ -199,6 +199,39 @@ static void test_truth_bad(void **state)
     m4_free(c, &red); m4_free(c, &tru);
 }
 
+typedef struct alloc_data {
+    const model4 *tru;
+    const dsn_design *d;
+} alloc_data;
+
+static int truth_alloc(pz_ctx *c, void *data)
+{
+    const alloc_data *a = (const alloc_data *)data;
+    dsn_truth_result r;
+    return dsn_truth_loop(c, a->tru->A, a->tru->B, a->tru->C, a->tru->D,
+                          a->d->iu, a->d->nu, a->d->iy, a->d->ny, a->d->T,
+                          a->d->ctrl, &r);
+}
+
+/* every allocation of dsn_truth_loop failing in turn: an error, no leak */
+static void test_truth_alloc(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    model4 red, tru;
+    dsn_design *d = NULL;
+    alloc_data a;
+    long n;
+    load_truth(c, &tru);
+    first_modes(c, &tru, 3, &red);
+    assert_int_equal(run(c, &red, 1e-6, tones, 3, &d), PZ_OK);
+    a.tru = &tru;
+    a.d = d;
+    n = pz_test_alloc_loop(truth_alloc, &a);
+    assert_true(n > 5);
+    dsn_design_free(c, &d);
+    m4_free(c, &red); m4_free(c, &tru);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -207,6 +240,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_truth_options, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_truth_bad, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_truth_alloc, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
