@@ -15,10 +15,19 @@
 //   n_mounts, mount_pos, mount_phase  discrete mounts: n points at meridian
 //                     fraction mount_pos (0: the narrow rim), the first at
 //                     mount_phase [deg], equally spaced
+//   mount_spread      uneven spacing [deg]: bolt k (0-based) moves by
+//                     +mount_spread (k even) or -mount_spread (k odd), so
+//                     four bolts form a rectangle instead of a square
+//   mount_shift1..mount_shift4  a further shift of bolt 1..4 alone [deg]
+//                     (bolt k at mount_phase + k 360 / n_mounts + spread
+//                     + shift); both break the square pattern's symmetry
 //   mount_width       0: each mount is one node; > 0 (with mount_pos = 0):
 //                     each mount is an arc of the narrow rim of this length
-//                     [m] (a clamped flange under the bolt head: a mount
-//                     model that does not soften with mesh refinement)
+//                     [m] (the bolt's footprint: a mount model that does not
+//                     soften with mesh refinement)
+//   mount_nodes       nodes on each mount arc (mount_width > 0), fixed
+//                     whatever lc, so that springs given per node sum to
+//                     the same mount stiffness on every mesh
 //   shaker_pos, shaker_angle  the shaker point (meridian fraction, deg)
 //   lc, lc_patch      element size on the shell and on the patches [m]
 SetFactory("OpenCASCADE");
@@ -28,7 +37,9 @@ DefineConstant[ r_narrow = 0.33, r_wide = 0.55, length = 0.40,
                 pos1 = 0.2, pos2 = 0.5, pos3 = 0.8,
                 angle_R = 0, angle_L = 180,
                 n_mounts = 4, mount_pos = 0.0, mount_phase = 45,
-                mount_width = 0.0,
+                mount_spread = 0, mount_shift1 = 0, mount_shift2 = 0,
+                mount_shift3 = 0, mount_shift4 = 0,
+                mount_width = 0.0, mount_nodes = 3,
                 shaker_pos = 0.9, shaker_angle = 90,
                 lc = 0.03, lc_patch = 0.0125 ];
 Geometry.Tolerance = 1e-9;
@@ -93,17 +104,27 @@ For side In {0 : 1}
 EndFor
 
 // points: mounts, shaker, measurement points P1..P4 on the cone
-pts[] = {};
+// the bolt angles [rad]
+shift[] = {mount_shift1, mount_shift2, mount_shift3, mount_shift4};
+mang[] = {};
 For k In {0 : n_mounts - 1}
-  a = (mount_phase + k * 360 / n_mounts) * Pi / 180;
-  s = mount_pos * Lm;
-  Point(1000 + k) = {(r_narrow + dr * s) * Cos(a), (r_narrow + dr * s) * Sin(a), dz * s};
-  pts[] += {1000 + k};
+  sh = (k < 4) ? shift[k] : 0;
+  sp = (k % 2 == 0) ? mount_spread : -mount_spread;
+  mang[] += {(mount_phase + k * 360 / n_mounts + sp + sh) * Pi / 180};
 EndFor
-// the ends of the rim arcs of wide mounts
+pts[] = {};
+If (mount_width <= 0)
+  For k In {0 : n_mounts - 1}
+    a = mang[k];
+    s = mount_pos * Lm;
+    Point(1000 + k) = {(r_narrow + dr * s) * Cos(a), (r_narrow + dr * s) * Sin(a), dz * s};
+    pts[] += {1000 + k};
+  EndFor
+EndIf
+// the ends of the rim arcs of wide mounts (one curve each)
 If (mount_width > 0)
   For k In {0 : n_mounts - 1}
-    a = (mount_phase + k * 360 / n_mounts) * Pi / 180;
+    a = mang[k];
     da = mount_width / 2 / r_narrow;
     Point(1050 + 2 * k) = {r_narrow * Cos(a - da), r_narrow * Sin(a - da), 0};
     Point(1051 + 2 * k) = {r_narrow * Cos(a + da), r_narrow * Sin(a + da), 0};
@@ -148,7 +169,7 @@ Physical Surface("shell") = Surface{:};
 If (mount_width > 0)
   arcs[] = {};
   For k In {0 : n_mounts - 1}
-    a = (mount_phase + k * 360 / n_mounts) * Pi / 180;
+    a = mang[k];
     da = mount_width / 2 / r_narrow;
     xs[] = {r_narrow * Cos(a - da), r_narrow * Cos(a), r_narrow * Cos(a + da)};
     ys[] = {r_narrow * Sin(a - da), r_narrow * Sin(a), r_narrow * Sin(a + da)};
@@ -157,6 +178,7 @@ If (mount_width > 0)
     arcs[] += Curve In BoundingBox{x0 - 1e-5, y0 - 1e-5, -1e-5, x1 + 1e-5, y1 + 1e-5, 1e-5};
   EndFor
   Physical Curve("mounts") = {arcs[]};
+  Transfinite Curve{arcs[]} = mount_nodes;
 Else
   Physical Point("mounts") = {1000 : 1000 + n_mounts - 1};
 EndIf
