@@ -6,7 +6,10 @@
  * blocks), Phi_d Gamma_d (2.7), L (2.9), Lest (2.11), Ac Bc Cc Dc Bcu (the
  * controller), P M (the Riccati solutions) .mtx, analysis.yaml, and the
  * manifest data (T, frequencies, channels, state partition, exact tones,
- * solver checks).  Keys: docs/design.md.
+ * solver checks).  When reduce/ has truth/, the controller is closed with
+ * the truth model (truth.h) and its spectral radius recorded (data.truth,
+ * analysis.yaml truth); an unstable loop is PZ_ERR_INPUT unless
+ * design.truth_check is warn or off.  Keys: docs/design.md.
  */
 #ifndef DSN_STAGE_H
 #define DSN_STAGE_H
