@@ -45,9 +45,14 @@ int pz_stage_execute(pz_ctx *c, const pz_stage_def *def, const pz_case *cs,
         st = pz_stage_freshness(c, outdir, def->name, rec, &state, why,
                                 sizeof(why));
         if (st == PZ_OK && state == PZ_STAGE_FRESH) {
-            pz_log(c, 1, "%s: up to date", def->name);
+            /* a run killed while rewriting a fresh folder leaves its
+             * <stage>.tmp/ behind: remove it */
+            char *tmp = pz_asprintf(c, "%s/%s.tmp", outdir, def->name);
+            st = tmp ? pz_rmtree(c, tmp) : PZ_ERR_NOMEM;
+            pz_free(c, tmp);
+            if (st == PZ_OK) pz_log(c, 1, "%s: up to date", def->name);
             pz_record_free(c, &rec);
-            return PZ_OK;
+            return st;
         }
         if (st == PZ_OK)
             pz_log(c, 1, "%s: running (%s)", def->name, why);

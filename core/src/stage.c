@@ -333,6 +333,7 @@ int pz_record_file(pz_ctx *c, pz_record *r, const char *path)
 {
     uint64_t h;
     char hex[PZ_HASH_HEX];
+    char *canon;
     int st = pz_hash_file(c, path, &h, NULL);
     if (st != PZ_OK) {
         /* the stage cannot read it either: the user's input is at fault */
@@ -340,7 +341,12 @@ int pz_record_file(pz_ctx *c, pz_record *r, const char *path)
         return PZ_ERR_INPUT;
     }
     pz_hash_hex(h, hex);
-    return pz_record_put(c, r, "files", path, hex);
+    /* Recorded by its canonical path, so that the record does not depend
+     * on the folder the command was started from. */
+    canon = realpath(path, NULL);
+    st = pz_record_put(c, r, "files", canon ? canon : path, hex);
+    free(canon);
+    return st;
 }
 
 int pz_record_upstream(pz_ctx *c, pz_record *r, const char *outdir,
