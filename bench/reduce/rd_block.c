@@ -37,9 +37,13 @@ static double now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static double t_solves;
+static double t_solves, t_gs;
 
-/* W = C X for p columns (n x p each); tmp: n x p */
+/* W = C X for p columns (n x p each, column-major); tmp, tmp2: n x p.
+ * The product with M is one pass over M for all p columns: the block is
+ * transposed to row-major (n rows of p, the permutation P' folded in), each
+ * stored entry M(i, j) (lower) adds M(i, j) x_j to y_i and M(i, j) x_i to
+ * y_j, and the result goes back through P. */
 static void apply_C(rd_factor *F, const pz_sparse *M, const int64_t *perm,
                     int n, int p, const double *X, double *W, double *tmp,
                     double *tmp2)
@@ -47,13 +51,26 @@ static void apply_C(rd_factor *F, const pz_sparse *M, const int64_t *perm,
     double t0 = now();
     rd_factor_solve_sys(F, RD_SOLVE_LT, X, tmp, p);
     t_solves += now() - t0;
-    for (int j = 0; j < p; j++) {
-        double *a = tmp + (size_t)j * n, *b = tmp2 + (size_t)j * n;
-        double *y = W + (size_t)j * n;
-        for (int k = 0; k < n; k++) b[perm ? perm[k] : k] = a[k];   /* P' */
-        rd_sparse_mv(M, b, a);                                       /* M  */
-        for (int k = 0; k < n; k++) y[k] = a[perm ? perm[k] : k];   /* P  */
+    for (int j = 0; j < p; j++)                       /* tmp2 = (P' tmp)' */
+        for (int k = 0; k < n; k++)
+            tmp2[(size_t)(perm ? perm[k] : k) * p + j] = tmp[(size_t)j * n + k];
+    memset(tmp, 0, (size_t)n * p * sizeof *tmp);       /* tmp = (M Z)' */
+    for (int64_t j = 0; j < M->n; j++) {
+        const double *xj = tmp2 + (size_t)j * p;
+        double *yj = tmp + (size_t)j * p;
+        for (int64_t q = M->p[j]; q < M->p[j + 1]; q++) {
+            int64_t i = M->i[q];
+            double v = M->x[q];
+            double *yi = tmp + (size_t)i * p;
+            const double *xi = tmp2 + (size_t)i * p;
+            for (int c = 0; c < p; c++) yi[c] += v * xj[c];
+            if (i != j)
+                for (int c = 0; c < p; c++) yj[c] += v * xi[c];
+        }
     }
+    for (int j = 0; j < p; j++)                       /* W = P (M Z) */
+        for (int k = 0; k < n; k++)
+            W[(size_t)j * n + k] = tmp[(size_t)(perm ? perm[k] : k) * p + j];
     memcpy(tmp, W, (size_t)n * p * sizeof *W);
     t0 = now();
     rd_factor_solve_sys(F, RD_SOLVE_L, tmp, W, p);
@@ -141,6 +158,7 @@ int main(int argc, char **argv)
         double *Vj = V + (size_t)(m - p) * n, *h = tmp2;
         apply_C(F, M, perm, n, p, Vj, W, tmp, tmp2);
         /* two passes of block classical Gram-Schmidt against V(:, 0:m) */
+        double tg = now();
         for (int pass = 0; pass < 2; pass++) {
             cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, m, p, n, 1.0,
                         V, n, W, n, 0.0, h, m);
@@ -151,6 +169,7 @@ int main(int argc, char **argv)
                     H[i + (size_t)(m - p + j) * ld] += h[i + (size_t)j * m];
         }
         qr(n, p, W, R);                                /* V_{j+1} B_{j+1} */
+        t_gs += now() - tg;
         for (int j = 0; j < p; j++)
             for (int i = 0; i < p; i++)
                 H[(m + i) + (size_t)(m - p + j) * ld] = R[i + (size_t)j * p];
@@ -219,12 +238,12 @@ int main(int argc, char **argv)
         }
         printf("{\"n\": %d, \"k\": %d, \"p\": %d, \"basis\": %d, \"converged\": %d,"
                " \"t_factor\": %.4f, \"t_block\": %.4f, \"t_block_solves\": %.4f,"
-               " \"block_total\": %.4f, \"block_resid\": %.3g,"
+               " \"t_block_gs\": %.4f, \"block_total\": %.4f, \"block_resid\": %.3g,"
                " \"single_factor\": %.4f, \"single_lanczos\": %.4f,"
                " \"single_solves\": %.4f, \"single_nops\": %ld,"
                " \"single_total\": %.4f, \"single_resid\": %.3g,"
                " \"ratio\": %.3f, \"max_rel_freq_diff\": %.3g}\n",
-               n, k, p, m, conv, t_fac, t_it, t_solves, t_fac + t_it, maxres,
+               n, k, p, m, conv, t_fac, t_it, t_solves, t_gs, t_fac + t_it, maxres,
                md->t_factor, md->t_lanczos, md->t_solve, md->nops,
                md->t_factor + md->t_lanczos, md->max_resid,
                (t_fac + t_it) / (md->t_factor + md->t_lanczos), fdiff);
