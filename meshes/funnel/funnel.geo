@@ -28,6 +28,9 @@
 //   mount_nodes       nodes on each mount arc (mount_width > 0), fixed
 //                     whatever lc, so that springs given per node sum to
 //                     the same mount stiffness on every mesh
+//   lc_mount          element size at the ends of the mount arcs [m]
+//                     (0: lc); fixed, the mesh near the mounts does not
+//                     change when lc does
 //   shaker_pos, shaker_angle  the shaker point (meridian fraction, deg)
 //   lc, lc_patch      element size on the shell and on the patches [m]
 SetFactory("OpenCASCADE");
@@ -39,7 +42,7 @@ DefineConstant[ r_narrow = 0.33, r_wide = 0.55, length = 0.40,
                 n_mounts = 4, mount_pos = 0.0, mount_phase = 45,
                 mount_spread = 0, mount_shift1 = 0, mount_shift2 = 0,
                 mount_shift3 = 0, mount_shift4 = 0,
-                mount_width = 0.0, mount_nodes = 3,
+                mount_width = 0.0, mount_nodes = 3, lc_mount = 0,
                 shaker_pos = 0.9, shaker_angle = 90,
                 lc = 0.03, lc_patch = 0.0125 ];
 Geometry.Tolerance = 1e-9;
@@ -188,6 +191,19 @@ For k In {0 : 3}
 EndFor
 
 MeshSize{ PointsOf{ Surface{patch_all[]}; } } = lc_patch;
+// lc_mount at the mount arcs, growing to lc over 0.1 m (a Threshold field,
+// so that the size does not run along the whole rim)
+If (mount_width > 0 && lc_mount > 0)
+  Field[1] = Distance;
+  Field[1].CurvesList = {arcs[]};
+  Field[2] = Threshold;
+  Field[2].InField = 1;
+  Field[2].SizeMin = lc_mount;
+  Field[2].SizeMax = lc;
+  Field[2].DistMin = mount_width / 2;
+  Field[2].DistMax = 0.1;
+  Background Field = 2;
+EndIf
 Mesh.MeshSizeMax = lc;
 Mesh.MeshSizeExtendFromBoundary = 1;
 Mesh.RecombineAll = 1;
