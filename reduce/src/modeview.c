@@ -648,7 +648,9 @@ int rd_modes_view_write(pz_ctx *c, const char *dir, const rd_vtu_mesh *m,
             "set xlabel 'x [m]'\nset ylabel 'y [m]'\nset zlabel 'z [m]'\n"
             "set ticslevel 0\nset tics font ',8'\nunset key\n"
             "set palette rgbformulae 33,13,10\nset cbrange [0:1]\n"
-            "set cblabel '|u| / max |u|'\n");
+            "set cblabel '|u| / max |u|'\n"
+            "set colorbox vertical user origin 0.90, 0.30 size 0.02, 0.40\n"
+            "set rmargin at screen 0.86\n");
     {
         /* tics at about 5 per axis of the largest extent */
         double ext = 0, t;
