@@ -5,7 +5,9 @@
  * re-run must produce artifacts byte-identical to an uninterrupted run,
  * with no stray <stage>.tmp folder left.  Even iterations start from an
  * empty artifact folder, odd ones re-run over a complete one with --force
- * (so the kill hits the folder swap of existing outputs too).
+ * (so the kill hits the folder swap of existing outputs too).  The kill
+ * goes to the pipeline's process group: a helper program left running by a
+ * kill of the parent alone could still write into a later run's folder.
  * Label long: about 50 pipeline runs. */
 #include "pz_test.h"
 
@@ -42,6 +44,9 @@ static pid_t start(const char *out, int force)
     pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
+        /* its own process group, so that a kill takes the helpers it
+         * started (gmsh, cc, gnuplot) too, as Ctrl-C or a job kill does */
+        setpgid(0, 0);
         freopen("/dev/null", "w", stdout);
         freopen("/dev/null", "w", stderr);
         if (force)
@@ -150,7 +155,7 @@ static void test_kill_points(void **state)
         ts.tv_sec = (time_t)delay;
         ts.tv_nsec = (long)((delay - (double)ts.tv_sec) * 1e9);
         nanosleep(&ts, NULL);
-        kill(pid, SIGKILL);
+        kill(-pid, SIGKILL);
         assert_int_equal(waitpid(pid, &ws, 0), pid);
         if (WIFSIGNALED(ws)) kills++;
         check_consistent(out);
