@@ -56,6 +56,7 @@ static pid_t start(const char *out, int force)
             execl(bin, bin, "-q", "run", cs, "-o", out, (char *)NULL);
         _exit(127);
     }
+    setpgid(pid, pid);   /* also here, so a kill right away finds it */
     return pid;
 }
 
