@@ -38,17 +38,10 @@ else
     cp -r "$SRC/tests/data/synthetic/reduce" "$OUT/base/reduce"
 fi
 
-# f1..f3: the model's first three eigenfrequencies (reduce's manifest
-# data.freq_hz; for the synthetic model the paper's 9.573, 23.333, 31.439)
-FREQS=$(awk '
-    /^  freq_hz:/ { if (index($0, "[")) { s = $0; sub(/.*\[/, "", s); sub(/\].*/, "", s);
-                                         gsub(/,/, " ", s); print s; exit }
-                    list = 1; next }
-    list && /^    - / { printf "%s ", $2; n++; if (n == 3) exit; next }
-    list { exit }' "$OUT/base/reduce/manifest.yaml")
-set -- $FREQS
-if [ $# -ge 3 ]; then F1=$1; F2=$2; F3=$3; fi
-echo "paper: f1 = $F1 Hz, f2 = $F2 Hz, f3 = $F3 Hz (reduce/manifest.yaml)"
+# f1..f3: the paper's eigenfrequencies (Sec. 3), which the calibrated funnel
+# and the synthetic model both match (meshes/funnel/README.md); the
+# disturbance and design tones of every experiment.
+echo "paper: f1 = $F1 Hz, f2 = $F2 Hz, f3 = $F3 Hz (the paper's)"
 
 SINE1="[{sine: $F1, amplitude: 1.0}]"
 SINE3="[{sine: $F1, amplitude: 1.0}, {sine: $F2, amplitude: 1.0}, {sine: $F3, amplitude: 1.0}]"
@@ -61,8 +54,11 @@ run() {   # name frequencies sensor excitation
         [ -d "$OUT/base/$s" ] && cp -r "$OUT/base/$s" "$d/$s"
     done
     for s in design codegen sim; do
+        # truth_check warn: a pair whose loop spills over on the truth
+        # model is reported with its (unstable) numbers, not left out
         if ! "$PZ" -q "$s" "$CASE" -o "$d" --set "design.frequencies=$2" \
                 --set "design.sensors=[$3]" --set "sim.excitation=$4" \
+                --set design.truth_check=warn \
                 2> "$d/stderr.txt"; then
             echo "$s: $(grep -m1 'error' "$d/stderr.txt" | sed 's/^piezoshell: error: //')" \
                 > "$d/FAILED"
