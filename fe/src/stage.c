@@ -904,8 +904,8 @@ static int write_sparse(pz_ctx *c, pz_stage_writer *w, const char *name,
     return st;
 }
 
-static int fe_record(pz_ctx *c, const pz_case *cs, const char *outdir,
-                     pz_record *rec)
+int fe_record_mesh(pz_ctx *c, const pz_case *cs, const char *outdir,
+                   pz_record *rec)
 {
     const char *mesh;
     char *path;
@@ -1092,7 +1092,7 @@ const pz_stage_def fe_stage = {
     NULL,
     fe_keys,
     (int)(sizeof(fe_keys) / sizeof(fe_keys[0])),
-    fe_record,
+    fe_record_mesh,
     fe_run,
 };
 

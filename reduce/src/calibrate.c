@@ -949,23 +949,6 @@ done:
 
 /* ---- the command ----------------------------------------------------- */
 
-static int cal_record(pz_ctx *c, const pz_case *cs, const char *outdir,
-                      pz_record *rec)
-{
-    const char *mesh;
-    char *path;
-    int st;
-    (void)outdir;
-    if (pz_case_node(cs, "mesh") == NULL) return PZ_OK;
-    st = pz_case_string(c, cs, "mesh", &mesh);
-    if (st) return st;
-    path = pz_case_resolve(c, cs, mesh);
-    if (path == NULL) return PZ_ERR_NOMEM;
-    if (access(path, R_OK) == 0) st = pz_record_file(c, rec, path);
-    pz_free(c, path);
-    return st;
-}
-
 static int cal_run(pz_ctx *c, const pz_case *cs, const char *outdir,
                    pz_stage_writer *w)
 {
@@ -1047,6 +1030,6 @@ const pz_stage_def rd_calibrate_command = {
     NULL,
     rd_calibrate_keys,
     (int)(sizeof(rd_calibrate_keys) / sizeof(rd_calibrate_keys[0])),
-    cal_record,
+    fe_record_mesh,
     cal_run,
 };

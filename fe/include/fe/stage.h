@@ -73,6 +73,12 @@ void fe_case_model_free(pz_ctx *c, fe_case_model **cm);
 int fe_case_mesh(pz_ctx *c, const pz_case *cs, const fe_case_model *cm,
                  const char *dir, fe_mesh **mesh);
 
+/* The input record of everything that reads the case's mesh (the fe stage,
+ * calibrate): the mesh file named by the case, hashed.  A pz_stage_def
+ * record hook. */
+int fe_record_mesh(pz_ctx *c, const pz_case *cs, const char *outdir,
+                   pz_record *rec);
+
 /* Write mesh.vtu: the shell elements of sys with their section index and
  * top/bottom patch index (-1 none) as cell data. */
 int fe_write_vtu(pz_ctx *c, const char *path, const fe_mesh *mesh,
