@@ -113,6 +113,11 @@ measurements:
 # three the paper names").  The design model holds those three
 # (mode_list); the truth model keeps every mode below truth_fmax, the
 # partner included.
+# Fit A's point bolts are not mesh-converged (f1 9.573 -> 9.272 Hz from lc
+# 0.03 to 0.014): keep lc = 0.03.  README: the finite-mount fit E
+# (mount_width, mount_nodes, lc_mount; 1.0% over the same meshes) and the
+# symmetry-breaking tries (mount_spread, mount_shift1..4) that did not
+# reach three modes below 35 Hz.
 reduce: {mode_list: [1, 2, 4], participation_modes: 5, damping: 0.01, truth_fmax: 200}
 # The paper's three-frequency design (Sec. 3): additional dynamics at f1, f2,
 # f3 as one rotation block per tone (design order 6 + 6 = 12), Q = I(12x12),
