@@ -122,24 +122,34 @@ reduce: {mode_list: [1, 2, 4], participation_modes: 5, damping: 0.01, truth_fmax
 # The paper's three-frequency design (Sec. 3): additional dynamics at f1, f2,
 # f3 as one rotation block per tone (design order 6 + 6 = 12), Q = I(12x12),
 # R = 10, actuator A2R with sensor S2L, sampled at 1 kHz (32x the highest
-# tone; docs/design.md).  Qw: shaker force variance [N^2]; Rv: sensor noise
-# variance [V^2] (the ADC noise below).
+# tone; docs/design.md).  Qw: shaker force variance [N^2]; Rv: the sensor
+# noise variance the estimator assumes [V^2].
+# Rv = 1e-2, not the ADC's (1e-3 V)^2: with the estimator that fast, the
+# loop spills over on the truth model (closed-loop spectral radius 1.086,
+# design.truth_check refuses it), since the order-12 design model leaves
+# out the 23.389 Hz partner of the 23.333 Hz mode and everything above
+# 31.4 Hz.  A slower estimator (Rv = 1e-2: truth radius 0.999775) or a
+# richer design model (reduce.fmax: 50 instead of mode_list, order 16,
+# which is stable with Rv = 1e-6) both work; docs/design.md 'Spillover'.
 design: {T: 1.0e-3, actuators: [A2R], sensors: [S2L],
          frequencies: [9.573, 23.333, 31.439], internal_model: rotation,
-         Q: identity, R: 10, Qw: 1.0, Rv: 1.0e-6}
+         Q: identity, R: 10, Qw: 1.0, Rv: 1.0e-2}
 codegen: {numeric: fixed, coef_bits: 32, state_bits: 32, prefix: ctrl}
 hardware:
   dac: {range: [-10, 10], bits: 16}
   amplifier: {gain: 20, limit: 200}        # patch V per DAC V; patch V limit
   sensor_conditioning: {gain: 1.0}
   adc: {range: [-10, 10], bits: 16, noise_rms: 1.0e-3}
-  disturbance: {amplitude_max: 3.0}        # three 1 N sines at most
+  disturbance: {amplitude_max: 1.0}        # the shaker's bound [N]
 # Control off for 5 s, then on (as the paper's Fig. 5); the sum of the three
-# sines at the design frequencies (Fig. 7).
+# sines at the design frequencies (Fig. 7), 0.1 N each: the open-loop sensor
+# signals then stay inside the +-10 V ADC range (at 1 N each they exceed it
+# and the loop rightly goes to its safe state) and the control inside the
+# 200 V patch limit.
 sim:
   duration: 12
   control_on: 5
   excitation:
-    - {sine: 9.573, amplitude: 1.0}
-    - {sine: 23.333, amplitude: 1.0}
-    - {sine: 31.439, amplitude: 1.0}
+    - {sine: 9.573, amplitude: 0.1}
+    - {sine: 23.333, amplitude: 0.1}
+    - {sine: 31.439, amplitude: 0.1}
