@@ -43,8 +43,14 @@ fi
 # disturbance and design tones of every experiment.
 echo "paper: f1 = $F1 Hz, f2 = $F2 Hz, f3 = $F3 Hz (the paper's)"
 
-SINE1="[{sine: $F1, amplitude: 1.0}]"
-SINE3="[{sine: $F1, amplitude: 1.0}, {sine: $F2, amplitude: 1.0}, {sine: $F3, amplitude: 1.0}]"
+# the amplitude of each sine: the case's own (its first sim.excitation
+# item), so that the experiments drive the structure as the case does
+AMP=$(awk '/^sim:/ { s = 1; next } /^[^ #]/ { s = 0 }
+    s && /amplitude:/ { v = $0; sub(/.*amplitude: */, "", v); sub(/[^0-9.eE+-].*/, "", v); print v; exit }' "$CASE")
+AMP=${AMP:-1.0}
+echo "paper: $AMP N per sine (the case's sim.excitation)"
+SINE1="[{sine: $F1, amplitude: $AMP}]"
+SINE3="[{sine: $F1, amplitude: $AMP}, {sine: $F2, amplitude: $AMP}, {sine: $F3, amplitude: $AMP}]"
 
 run() {   # name frequencies sensor excitation
     d="$OUT/$1"
@@ -114,6 +120,17 @@ R="$OUT/report.md"
              "$(pct "$(val "$m" measurement_ratio)") | $p1 |" \
              "$(val "$m" rms control | awk '{printf "%.2f", $1}') / $(val "$m" peak control | awk '{printf "%.1f", $1}') |" \
              "$(val "$m" spectral_radius | awk '{printf "%.6f", $1}') | $paper |"
+    done
+    echo
+    for e in e1 e2 e3 e4; do
+        m="$OUT/$e/sim/metrics.yaml"
+        [ -f "$m" ] || continue
+        if [ "$(val "$m" closed_loop_stable)" = "false" ]; then
+            echo "- $e: UNSTABLE on the truth model (closed-loop spectral radius"
+            echo "  $(val "$m" spectral_radius); design.truth_check would refuse it, the"
+            echo "  experiments run with truth_check warn): its ratios describe a slowly"
+            echo "  growing loop within the window, not a working controller."
+        fi
     done
     echo
     echo "## Comparisons"
