@@ -1,5 +1,5 @@
 # design unit tests (see tests/CMakeLists.txt for the loop that builds them)
-set(PZ_UNITS_design expm dare design stage truth)
+set(PZ_UNITS_design expm dare design stage truth funnel)
 set(PZ_LIBS_design pz_design m)
 foreach(u IN LISTS PZ_UNITS_design)
   set(PZ_EXTRA_design_${u} ${CMAKE_CURRENT_LIST_DIR}/dsn_testutil.c)
