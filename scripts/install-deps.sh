@@ -12,7 +12,7 @@ set -euo pipefail
 core=(cmake ninja-build make gcc g++ pkg-config libsuitesparse-dev
       liblapacke-dev libopenblas-dev libeigen3-dev libspectra-dev
       libcmocka-dev libyaml-dev libxxhash-dev gmsh gnuplot-nox
-      libmumps-seq-dev)
+      libmumps-seq-dev python3)
 deploy=(gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)
 tools=(valgrind clang libclang-rt-14-dev calculix-ccx)
 python_pkgs=(numpy scipy control xxhash)

@@ -15,9 +15,15 @@
 #include "cg_close.h"
 #include "cg_test.h"
 
+/* The independent integer model is Python (standard library only);
+ * python3 is in the core dependency set, so its absence is a failure,
+ * never a silently skipped check. */
 static int have_python(void)
 {
-    return system("python3 -c 'import sys' >/dev/null 2>&1") == 0;
+    if (system("python3 -c 'import sys' >/dev/null 2>&1") != 0)
+        fail_msg("python3 missing: the independent integer model cannot "
+                 "run (scripts/install-deps.sh installs it)");
+    return 1;
 }
 
 static void fixed_variant(pz_ctx *c, int tenk, int cb, int sb, int force)
@@ -59,8 +65,7 @@ static void fixed_variant(pz_ctx *c, int tenk, int cb, int sb, int force)
         snprintf(cmd, sizeof cmd, "python3 %s %s/ctrl/ctrl_model.txt --stress 2000",
                  pz_test_src("tests/codegen/intmodel.py"), dir);
         assert_int_equal(system(cmd), 0);
-    } else
-        print_message("python3 missing: independent model not run\n");
+    }
 
     /* emulation with overflow builtins on extreme inputs */
     assert_int_equal(cg_emu_new(c, im, &e), PZ_OK);
