@@ -1,5 +1,6 @@
 add_library(pz_core
   src/ctx.c
+  src/mem.c
   src/dense.c
   src/mm.c
   src/yaml.c src/case.c

@@ -64,6 +64,9 @@ void fz_ctx_begin(pz_ctx *c)
     c->verbosity = 0;
     c->log = NULL;
     c->fail_at = fz_fail_at;
+    /* the memory budget (core/mem.h): what a reader may ask for after
+     * checking it; below libFuzzer's -malloc_limit_mb */
+    c->mem_limit = FZ_MEM_LIMIT;
 }
 
 /* FZ_VERBOSE=1 in the environment: print each checked status (to see
@@ -103,7 +106,13 @@ void fz_check_status(const pz_ctx *c, int st, const char *what)
 int fz_check_peak(const pz_ctx *c, size_t size, double factor,
                   const char *what)
 {
-    double limit = factor * (double)size + 1048576.0;
+    /* what the input's bytes justify, plus what the reader checked
+     * against the memory budget first (core/mem.h: an estimate from the
+     * file's declared sizes that passed pz_mem_require, at most
+     * FZ_MEM_LIMIT: a valid 0 x 8000000 sparse matrix needs its 64 MB of
+     * column pointers) */
+    double limit = factor * (double)size + 1048576.0 +
+                   (double)c->mem_approved;
     if (fz_verbose())
         fprintf(stderr, "  %s: peak %zu bytes for %zu input bytes\n", what,
                 c->peak_bytes, size);

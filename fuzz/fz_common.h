@@ -41,13 +41,19 @@ extern "C" {
 extern long fz_fail_at;
 extern int fz_injected;
 
-/* A fresh context for one input (quiet; no log). */
+/* The memory budget of the harnesses' contexts (ctx.mem_limit), below
+ * scripts/fuzz.sh's -malloc_limit_mb=1024 and -rss_limit_mb=2048. */
+#define FZ_MEM_LIMIT ((size_t)256 << 20)
+
+/* A fresh context for one input (quiet; no log, memory budget
+ * FZ_MEM_LIMIT). */
 void fz_ctx_begin(pz_ctx *c);
 /* Check the status contract (see above) and that nothing is left
  * allocated; 'what' names the call for the report.  Aborts on a breach. */
 void fz_ctx_end(pz_ctx *c, int st, const char *what);
 /* The memory contract: the peak of the blocks allocated through c stays
- * below factor * size + 1 MiB for an input of size bytes.  A reader that
+ * below factor * size + 1 MiB + c->mem_approved (the estimates that
+ * passed the memory budget, core/mem.h) for an input of size bytes.  A reader that
  * allocates what a count in the file asks for, before it has seen the
  * data, breaks it (a 100-byte file must not take 8 GB). */
 int fz_check_peak(const pz_ctx *c, size_t size, double factor,

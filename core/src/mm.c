@@ -52,6 +52,7 @@
  * CSC given to the writer).
  */
 #include "core/mm.h"
+#include "core/mem.h"
 
 #include <errno.h>
 #include <limits.h>
@@ -584,7 +585,12 @@ static int mm_array_body(mm_scan *s, const mm_hdr *h, int64_t m, int64_t n,
     /* each value takes at least 2 bytes ("1\n", the last one may lack the
      * newline): allocate only when the declared count can be there */
     if ((uint64_t)count <= ((uint64_t)left + 1) / 2) {
-        st = pz_mat_new(s->c, (int)m, (int)n, D);
+        char what[160];
+        snprintf(what, sizeof what, "%s: the %lldx%lld dense matrix",
+                 s->name, (long long)m, (long long)n);
+        st = pz_mem_require(s->c, 8u * (uint64_t)m * (uint64_t)n + 64u, what,
+                            NULL);
+        if (st == PZ_OK) st = pz_mat_new(s->c, (int)m, (int)n, D);
         if (st != PZ_OK) goto done;
     }
     i = 0;
@@ -733,7 +739,16 @@ static int mm_coord_body(mm_scan *s, const mm_hdr *h, int64_t m, int64_t n,
      * the newline): when the declared count cannot be there, pass 1 runs
      * without storage and ends in an error */
     if ((uint64_t)nnz <= ((uint64_t)(s->len - s->pos) + 1) / 6) {
-        st = pz_sparse_new(s->c, (int)m, (int)n, nnz, h->symmetric, A);
+        /* the CSC arrays: 8 bytes per column pointer whatever the file
+         * holds (a 0 x 10^9 matrix is valid and needs 8 GB), 16 per entry */
+        char what[160];
+        snprintf(what, sizeof what, "%s: the CSC arrays of the %lldx%lld "
+                 "sparse matrix with %lld entries", s->name, (long long)m,
+                 (long long)n, (long long)nnz);
+        st = pz_mem_require(s->c, 8u * ((uint64_t)n + 1) +
+                                      16u * (uint64_t)nnz + 64u, what, NULL);
+        if (st == PZ_OK)
+            st = pz_sparse_new(s->c, (int)m, (int)n, nnz, h->symmetric, A);
         if (st != PZ_OK) return st;
     }
     p = *A ? (*A)->p : NULL;
@@ -870,6 +885,13 @@ static int mm_slurp(pz_ctx *c, const char *func, const char *path,
     }
     cap = (S_ISREG(sb.st_mode) && sb.st_size > 0) ? (size_t)sb.st_size + 1
                                                    : 65536;
+    {
+        char what[160];
+        snprintf(what, sizeof what, "%.120s: the file's text", path);
+        st = pz_mem_require_at(c, func, __FILE__, __LINE__, cap, what,
+                               NULL);
+        if (st != PZ_OK) goto done;
+    }
     b = (char *)pz_malloc(c, cap, 1);
     if (b == NULL) {
         st = PZ_ERR_NOMEM;

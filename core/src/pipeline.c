@@ -1,6 +1,7 @@
 /* pipeline.c: the stage driver -- input record, freshness, atomic commit
  * (see core/pipeline.h). */
 #include "core/pipeline.h"
+#include "core/mem.h"
 
 #include <string.h>
 
@@ -61,7 +62,17 @@ int pz_stage_execute(pz_ctx *c, const pz_stage_def *def, const pz_case *cs,
     }
     if (st == PZ_OK) st = pz_stage_begin(c, outdir, def->name, &w);
     if (st == PZ_OK) {
+        size_t live0 = c->live_bytes, peak0 = c->peak_bytes;
+        size_t appr0 = c->mem_approved;
+        char s1[32], s2[32];
+        c->peak_bytes = live0;
         st = def->run(c, cs, outdir, w);
+        /* how good the estimates of core/mem.h are: -v shows both */
+        pz_log(c, 2, "%s: peak memory %s through the context, estimates "
+               "checked against the budget %s", def->name,
+               pz_mem_format(c->peak_bytes - live0, s1, sizeof s1),
+               pz_mem_format(c->mem_approved - appr0, s2, sizeof s2));
+        if (peak0 > c->peak_bytes) c->peak_bytes = peak0;
         if (st < 0) {
             pz_stage_abort(c, &w);
         } else {

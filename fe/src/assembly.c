@@ -16,6 +16,7 @@
  * PZ_ERR_NOMEM; PZ_ERR_NUMERIC (CHOLMOD failure, residual check).
  */
 #include "fe/model.h"
+#include "core/mem.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -153,6 +154,10 @@ static int cmp_i64(const void *a, const void *b)
 }
 
 /* Errors of the helpers are reported as from fe_assemble. */
+/* What to change when the model does not fit (core/mem.h). */
+#define FE_MEM_HINT "use a coarser mesh (a larger element size in the " \
+    ".geo, e.g. geometry.lc) or a machine with more memory"
+
 #define AERR(c, ...) \
     pz_error_at((c), PZ_ERR_INPUT, "fe_assemble", __FILE__, __LINE__, \
                 __VA_ARGS__)
@@ -303,12 +308,20 @@ static int build_pattern(pz_ctx *c, const fe_mesh *mesh,
     int64_t *pair = NULL, np = 0, k, q, nnz = 0;
     int64_t *nptr = NULL;
     int *nbr = NULL, e, a, b, nn = mesh->nnode, st = PZ_OK;
+    char what[320];
     *P = NULL;
     for (e = 0; e < mesh->nelem; e++)
         if (S->elem_section[e] >= 0) {
             int nv = mesh->eptr[e + 1] - mesh->eptr[e];
             np += (int64_t)nv * nv;
         }
+    /* memory budget (core/mem.h), first the node pairs (8 + 4 bytes per
+     * pair, before duplicates are removed) */
+    snprintf(what, sizeof what, "fe: the node pairs of the mesh (%d nodes, "
+             "%d elements)", nn, mesh->nelem);
+    st = pz_mem_require(c, 12u * (uint64_t)np + 8u * (uint64_t)nn, what,
+                        FE_MEM_HINT);
+    if (st) goto done;
     pair = (int64_t *)pz_malloc(c, (size_t)np + 1, sizeof(int64_t));
     nptr = (int64_t *)pz_calloc(c, (size_t)nn + 1, sizeof(int64_t));
     if (pair == NULL || nptr == NULL) { st = PZ_ERR_NOMEM; goto done; }
@@ -345,6 +358,13 @@ static int build_pattern(pz_ctx *c, const fe_mesh *mesh,
                     if (r >= d) nnz++;
                 }
         }
+    /* then K and M, now that the pattern's size is known: the pattern
+     * (16 bytes per entry), the values of K and M (8 + 8) and the two
+     * matrices handed to the stage (16 + 16): 64 bytes per entry */
+    snprintf(what, sizeof what, "fe: K and M of the mesh (%d DOFs, %lld "
+             "nonzeros each in the lower triangle)", S->n, (long long)nnz);
+    st = pz_mem_require(c, 64u * (uint64_t)nnz, what, FE_MEM_HINT);
+    if (st) goto done;
     st = pz_sparse_new(c, S->n, S->n, nnz, 1, P);
     if (st) goto done;
     nnz = 0;
@@ -969,6 +989,20 @@ static int factor_solve(pz_ctx *c, const char *fn, const fe_system *sys,
         st = pz_error_at(c, CM_ERR(cm), fn, __FILE__, __LINE__,
                       "cholmod_l_analyze failed (status %d)", cm.status);
         goto done;
+    }
+    {
+        /* memory budget (core/mem.h) from the symbolic analysis: L's
+         * values and indices (supernodal or simplicial) and workspace */
+        char what[200];
+        uint64_t need = L->is_super
+            ? 8u * ((uint64_t)L->xsize + (uint64_t)L->ssize +
+                    (uint64_t)L->maxcsize)
+            : (uint64_t)(16.0 * cm.lnz);
+        need += 32u * (uint64_t)n;
+        snprintf(what, sizeof what, "fe: the Cholesky factor of K (%d DOFs, "
+                 "nnz(L) = %.3g by CHOLMOD's analysis)", n, cm.lnz);
+        st = pz_mem_require(c, need, what, FE_MEM_HINT);
+        if (st) goto done;
     }
     cholmod_l_factorize(&vK, L, &cm);
     if (cm.status == CHOLMOD_NOT_POSDEF) {

@@ -17,6 +17,7 @@
  * Failure modes: every fault of the file is PZ_ERR_INPUT "name:line: ...".
  */
 #include "fe/mesh.h"
+#include "core/mem.h"
 
 #include <errno.h>
 #include <math.h>
@@ -24,6 +25,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 int fe_elem_nnodes(int type)
 {
@@ -1287,6 +1289,20 @@ int fe_mesh_read(pz_ctx *c, const char *path, fe_mesh **mesh)
     if (f == NULL)
         return MERR(c, "%s: cannot open mesh: %s", path,
                         strerror(errno));
+    {
+        /* the text, its parsed copy and the arrays: about three times the
+         * file (core/mem.h) */
+        struct stat sb;
+        char what[300];
+        if (fstat(fileno(f), &sb) == 0 && S_ISREG(sb.st_mode)) {
+            snprintf(what, sizeof what, "%.200s: reading the mesh (%lld "
+                     "bytes)", path, (long long)sb.st_size);
+            st = pz_mem_require(c, 3u * (uint64_t)sb.st_size, what,
+                                "use a coarser mesh or a machine with "
+                                "more memory");
+            if (st != PZ_OK) goto done;
+        }
+    }
     for (;;) {
         size_t got;
         if (len + 65536 > cap) {

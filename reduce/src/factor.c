@@ -18,6 +18,10 @@
 #include <cholmod.h>
 
 #include "rd_internal.h"
+#include "core/mem.h"
+
+#include <stdio.h>
+#include <stdint.h>
 
 struct rd_factor {
     pz_ctx *c;                /* context that owns the CHOLMOD memory       */
@@ -116,6 +120,20 @@ int rd_factor_new(pz_ctx *c, const pz_sparse *A, rd_factor **Fout,
     if (F->L == NULL) {
         st = rd_cm_status(c, &F->cm, "cholmod_l_analyze");
         goto done;
+    }
+    {
+        /* memory budget (core/mem.h), from the symbolic analysis: the
+         * supernodal values and row indices of L, and CHOLMOD's workspace
+         * (a dense block of the largest supernode, ~ 2 n) */
+        char what[200];
+        uint64_t need = 8u * ((uint64_t)F->L->xsize + (uint64_t)F->L->ssize
+                              + 2u * (uint64_t)A->n +
+                              (uint64_t)F->L->maxcsize);
+        snprintf(what, sizeof what, "reduce: the Cholesky factor (n = %lld, "
+                 "nnz(L) = %.3g by CHOLMOD's analysis)", (long long)A->n,
+                 F->cm.lnz);
+        st = pz_mem_require(c, need, what, RD_MEM_HINT);
+        if (st != PZ_OK) goto done;
     }
     cholmod_l_factorize(&S, F->L, &F->cm);
     /* TRUE is returned on a matrix that is not positive definite: the

@@ -23,11 +23,14 @@
 #include <math.h>
 #include <string.h>
 #include <time.h>
+#include <stdio.h>
+#include <stdint.h>
 
 #include <lapacke.h>
 
 #include "reduce/modes.h"
 #include "rd_internal.h"
+#include "core/mem.h"
 
 #define RD_RIGID_RTOL 1e-12   /* |lambda| below this * max K_jj/M_jj: rigid */
 #define RD_SIGMA_FLOOR 1e-10  /* |sigma| at least this * max K_jj/M_jj       */
@@ -388,6 +391,19 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         if (nf > 0) {
             in.defl = Phi;
             in.Mdefl = MPhi;
+        }
+        {
+            /* memory budget (core/mem.h): Spectra's basis and work (two
+             * n x ncv), the new pairs and Phi, K Phi, M Phi and their
+             * concatenation (four n x (nf + nev)) */
+            char what[200];
+            snprintf(what, sizeof what, "reduce: the Lanczos basis (n = %d,"
+                     " ncv = %d, %d + %d modes)", n, in.ncv, nf, nev);
+            st = pz_mem_require(c, 8u * (uint64_t)n *
+                                (2u * (uint64_t)in.ncv +
+                                 4u * (uint64_t)(nf + nev)), what,
+                                RD_MEM_HINT);
+            if (st != PZ_OK) goto done;
         }
         t = rd_now();
         st = rd_lanczos_run(c, &in, lrun, &V, &nconv, &nops, &tsol);

@@ -22,6 +22,10 @@
 extern "C" {
 #endif
 
+/* What to change when the model does not fit (core/mem.h). */
+#define RD_MEM_HINT "fewer DOFs (a coarser mesh), fewer modes " \
+    "(reduce.modes), or a machine with more memory"
+
 /* ---- shifted.c ------------------------------------------------------- */
 
 /* A = K - s M, both symmetric lower CSC of the same size n; the result is a

@@ -60,6 +60,9 @@ struct pz_ctx {
     long live_blocks;           /* blocks allocated and not yet freed       */
     size_t live_bytes;          /* bytes in live blocks                     */
     size_t peak_bytes;          /* maximum of live_bytes                    */
+    /* memory budget (core/mem.h) */
+    size_t mem_limit;           /* bytes this run may hold; 0: the machine's */
+    size_t mem_approved;        /* sum of the estimates pz_mem_require passed */
 };
 
 /* Set every field to its default (status 0, verbosity 1, fail_at -1). */
