@@ -48,6 +48,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     /* round trip: the writer's bytes read back to the same bits */
     snprintf(path, sizeof(path), "%s/dense.mtx", fz_scratch());
     st = pz_mm_write_dense(&c, path, A, "fuzz\nround trip");
+    c.mem_limit += c.live_bytes;         /* the same budget as the first read */
     if (st == PZ_OK) st = pz_mm_read_dense(&c, path, &B);
     if (st != PZ_OK && st != PZ_ERR_NOMEM)
         fz_fail("round trip of a %dx%d matrix: status %d: %s", A->m, A->n,

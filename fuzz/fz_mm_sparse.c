@@ -69,6 +69,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     fz_csc_check(A);
     snprintf(path, sizeof(path), "%s/sparse.mtx", fz_scratch());
     st = pz_mm_write_sparse(&c, path, A, "fuzz");
+    /* the copy read back gets the same memory budget as the first read
+     * (core/mem.h subtracts what is live, A included) */
+    c.mem_limit += c.live_bytes;
     if (st == PZ_OK) st = pz_mm_read_sparse(&c, path, &B);
     if (st != PZ_OK && st != PZ_ERR_NOMEM)
         fz_fail("round trip of a %dx%d sparse matrix: status %d: %s", A->m,

@@ -75,11 +75,14 @@ fi
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:symbolize=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 # the harnesses' scratch files (case, manifest: a few files per input) on
-# a RAM disk when there is one, else in the build folder
+# a RAM disk when there is one, else in the build folder; one folder per
+# run of this script, so that two runs at once (two worktrees) do not
+# remove each other's scratch at their end
 if [ -z "${FUZZ_TMP:-}" ]; then
     FUZZ_TMP=$root/$bdir/tmp
     if [ -d /dev/shm ] && [ -w /dev/shm ]; then FUZZ_TMP=/dev/shm/piezoshell-fuzz-$(id -u); fi
 fi
+FUZZ_TMP=$FUZZ_TMP/run.$$
 export TMPDIR=$FUZZ_TMP
 mkdir -p "$TMPDIR"
 ledger=fuzz/ledger.tsv
@@ -159,7 +162,7 @@ echo "totals over every run in $ledger:"
 awk -F'\t' 'NR > 1 { s[$2] += $3; e[$2] += $4; n[$2]++; if ($5 != "ok") c[$2]++ }
     END { for (t in s) printf "  %-10s %6d runs %8d s %12d executions %3d failed\n", t, n[t], s[t], e[t], c[t] }' "$ledger" | sort
 echo "corpus: $(du -sb fuzz/corpus | cut -f1) bytes"
-rm -rf "$TMPDIR"/pzfuzz.* 2>/dev/null || true    # scratch of killed runs
+rm -rf "$TMPDIR" 2>/dev/null || true    # this run's scratch (and killed inputs')
 if [ -n "$failed" ]; then
     echo "fuzz.sh: FAILED:$failed (inputs in $bdir/artifacts/)" >&2
     exit 1
