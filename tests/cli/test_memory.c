@@ -13,19 +13,7 @@
 
 static int run(const char *env, const char *args, char *out, size_t size)
 {
-    char cmd[8192];
-    FILE *p;
-    size_t n;
-    int ws;
-    const char *bin = getenv("PZ_BINARY_DIR");
-    snprintf(cmd, sizeof cmd, "%s %s/bin/piezoshell %s 2>&1", env,
-             bin ? bin : ".", args);
-    p = popen(cmd, "r");
-    assert_non_null(p);
-    n = fread(out, 1, size - 1, p);
-    out[n] = '\0';
-    ws = pclose(p);
-    return WIFEXITED(ws) ? WEXITSTATUS(ws) : -1;
+    return pz_test_run_cli(env, args, out, size);
 }
 
 static int exists(const char *dir, const char *name)

@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -111,6 +112,24 @@ void pz_test_write(const char *path, const char *text)
     if (f == NULL) fail_msg("cannot write %s: %s", path, strerror(errno));
     fputs(text, f);
     fclose(f);
+}
+
+int pz_test_run_cli(const char *env, const char *args, char *out,
+                    size_t size)
+{
+    char cmd[8192];
+    FILE *p;
+    size_t n;
+    int ws;
+    const char *bin = getenv("PZ_BINARY_DIR");
+    snprintf(cmd, sizeof cmd, "%s %s/bin/piezoshell %s 2>&1",
+             env != NULL ? env : "", bin ? bin : ".", args);
+    p = popen(cmd, "r");
+    if (p == NULL) fail_msg("popen %s: %s", cmd, strerror(errno));
+    n = fread(out, 1, size - 1, p);
+    out[n] = '\0';
+    ws = pclose(p);
+    return WIFEXITED(ws) ? WEXITSTATUS(ws) : -1;
 }
 
 long pz_test_alloc_loop(int (*fn)(pz_ctx *c, void *data), void *data)

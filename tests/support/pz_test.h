@@ -43,6 +43,13 @@ const char *pz_test_src(const char *rel);
 const char *pz_test_tmpdir(const char *name);
 void pz_test_write(const char *path, const char *text);
 
+/* Run "env $PZ_BINARY_DIR/bin/piezoshell args" through the shell (env: ""
+ * or assignments such as "PIEZOSHELL_MEM_LIMIT=2M"), stdout and stderr
+ * into out (NUL-terminated, truncated at size - 1); the exit code, or -1
+ * when the program did not exit normally. */
+int pz_test_run_cli(const char *env, const char *args, char *out,
+                    size_t size);
+
 /* Run fn(c, data) with the k-th allocation failing for k = 0, 1, ... until
  * it succeeds; each failing run must return PZ_ERR_NOMEM (or another error)
  * and leak nothing; the final run must return PZ_OK.  Returns the number of
