@@ -10,6 +10,12 @@
  *     patch (MacNeal & Harder 1985, fig. 2: 0.24 x 0.12 rectangle with four
  *     interior nodes): the interior nodes reproduce the exact linear
  *     (membrane) or quadratic Kirchhoff (bending, zero shear) field;
+ *   - transverse-shear patch test: a constant shear state (with the body
+ *     couple that balances it) on the distorted patch for MITC3, on a
+ *     skewed parallelogram patch for MITC4, and MITC4's exact constant
+ *     shear energy and transverse force equation on the distorted patch
+ *     (see test_shear_patch for the sources and for what MITC4 does not
+ *     pass on general quadrilaterals);
  *   - reversing an element's node order changes nothing;
  *   - material and section checks refuse nu >= 0.5, E <= 0, ...
  */
@@ -320,6 +326,203 @@ static void test_patch(void **state)
     patch_test(c, membrane_field, 1);
 }
 
+/* ---- transverse-shear patch test ----------------------------------------
+ *
+ * A state of constant transverse shear gamma = grad w + beta = (gx, gy):
+ * w = a x + b y, beta = (c, d) constant, no membrane strain, no curvature.
+ * It is an exact Reissner-Mindlin solution with Q = S gamma constant and
+ * M = 0 when the plate carries the uniform body couple m = Q (moment
+ * equilibrium M_ab,b - Q_a + m_a = 0; the couple of surface shear
+ * tractions), whose work-equivalent nodal loads are m_a * integral N_i dA
+ * on the rotation DOFs (beta_x = theta_y, beta_y = -theta_x).
+ *
+ * - MITC3 (Lee & Bathe 2004, Comput. Struct. 82, 945-962, sec. 4.1: the
+ *   element passes the membrane, bending and shear patch tests): the
+ *   boundary nodes of the distorted MacNeal-Harder patch, triangulated
+ *   both ways, carry the field, the interior nodes carry the couple's
+ *   loads and reproduce the field to round-off.
+ * - MITC4: its assumed shear (Dvorkin & Bathe 1984; Bathe & Dvorkin 1985,
+ *   IJNME 21, 367-383) is the rotated Raviart-Thomas interpolation of
+ *   grad w + beta, so a constant gamma is reproduced exactly in every
+ *   element, distorted or not (asserted here as the exact energy
+ *   gamma' S gamma A and the polarized cross terms), and the transverse
+ *   force equation is consistent on the distorted patch: with the
+ *   rotations given everywhere and w on the boundary, the interior w is
+ *   exact without any load.  The full body-couple test, however, holds
+ *   exactly only on parallelogram elements (asserted on a skewed,
+ *   unequally spaced parallelogram patch): on a general quadrilateral the
+ *   rotated Raviart-Thomas space is not affine-equivalent and the
+ *   work-equivalent couple loads differ from the assumed-shear forces
+ *   (Arnold, Boffi & Falk 2005, SIAM J. Numer. Anal. 42, 2429-2451; the
+ *   MITC4 analysis of Bathe & Brezzi assumes asymptotically parallelogram
+ *   meshes).  On the MacNeal-Harder patch the interior rotations then
+ *   miss the field by 50 (t = 0.01) and 5e3 (t = 0.001) times its size
+ *   (measured while writing this test: the unbalanced couple loads act on
+ *   the bending stiffness), so that form is not asserted for MITC4: it is
+ *   the known limit of the element on non-parallelogram meshes.
+ * Errors measured: MITC3 2e-14 .. 5e-14, MITC4 parallelograms 2e-15,
+ * MITC4 transverse force equation 2e-16, relative to the field. */
+
+typedef struct patch {
+    int nn, ne, nv, nbound;        /* the first nbound nodes are boundary */
+    const double (*x)[2];
+    const int (*e)[4];
+} patch;
+
+static const double sh_a = 1e-3, sh_b = -0.5e-3, sh_c = 0.3e-3,
+                    sh_d = 0.2e-3;
+
+static void shear_field(const double *x, double *d)
+{
+    memset(d, 0, 6 * sizeof(double));
+    d[2] = sh_a * x[0] + sh_b * x[1];
+    d[3] = -sh_d;                     /* theta_x = -beta_y */
+    d[4] = sh_c;                      /* theta_y = beta_x  */
+}
+
+/* Assemble patch p densely (K: nd x nd), the couple loads f of Q, and the
+ * field u.  Returns nd. */
+static int shear_assemble(pz_ctx *c, const patch *p, double t, double *K,
+                          double *f, double *u)
+{
+    int nd = 6 * p->nn, e, i;
+    double S, Qx, Qy;
+    setup_steel(t);
+    S = 5.0 / 6.0 * steel.G12 * t;          /* shear factor 5/6 */
+    Qx = S * (sh_a + sh_c);
+    Qy = S * (sh_b + sh_d);
+    memset(K, 0, (size_t)nd * (size_t)nd * sizeof(double));
+    memset(f, 0, (size_t)nd * sizeof(double));
+    for (e = 0; e < p->ne; e++) {
+        fe_shell_in in;
+        fe_shell_out out;
+        double xe[4][3], ue[24], E;
+        int a, b, r, q;
+        for (a = 0; a < p->nv; a++) {
+            xe[a][0] = p->x[p->e[e][a]][0];
+            xe[a][1] = p->x[p->e[e][a]][1];
+            xe[a][2] = 0;
+            shear_field(xe[a], ue + 6 * a);
+        }
+        elem_in(&in, p->nv == 4 ? FE_QUAD4 : FE_TRI3,
+                (const double (*)[3])xe);
+        if (fe_shell_element(c, &in, &out) != PZ_OK)
+            fail_msg("element %d of %d: %s", e, p->ne, c->msg);
+        /* the element's energy of the constant shear is exact */
+        E = 0;
+        for (a = 0; a < out.ndof; a++)
+            for (b = 0; b < out.ndof; b++)
+                E += ue[a] * out.K[a + out.ndof * b] * ue[b];
+        assert_close(E, (Qx * (sh_a + sh_c) + Qy * (sh_b + sh_d)) *
+                            out.area, 1e-12, 0);
+        for (a = 0; a < p->nv; a++) {
+            int n0 = 6 * p->e[e][a];
+            for (b = 0; b < p->nv; b++)
+                for (r = 0; r < 6; r++)
+                    for (q = 0; q < 6; q++)
+                        K[(n0 + r) + nd * (6 * p->e[e][b] + q)] +=
+                            out.K[(6 * a + r) + out.ndof * (6 * b + q)];
+            f[n0 + 4] += Qx * out.wnode[a];    /* m_x on beta_x = theta_y */
+            f[n0 + 3] -= Qy * out.wnode[a];    /* m_y on beta_y = -theta_x */
+        }
+    }
+    for (i = 0; i < p->nn; i++) {
+        double xi[3] = {p->x[i][0], p->x[i][1], 0};
+        shear_field(xi, u + 6 * i);
+    }
+    return nd;
+}
+
+/* Solve for the free DOFs (free[k] != 0) with the others at the field,
+ * loads f (or none), and compare with the field; returns the largest
+ * error relative to the field's largest value. */
+static double shear_solve(int nd, const double *K, const double *f,
+                          const double *u, const int *free)
+{
+    int idx[54], nf = 0, i, j, ipiv[54];
+    double A[54 * 54], rhs[54], err = 0, umax = 0;
+    for (i = 0; i < nd; i++)
+        if (free[i]) idx[nf++] = i;
+    assert_true(nd <= 54);
+    for (i = 0; i < nf; i++) {
+        rhs[i] = f ? f[idx[i]] : 0;
+        for (j = 0; j < nd; j++)
+            if (!free[j]) rhs[i] -= K[idx[i] + nd * j] * u[j];
+        for (j = 0; j < nf; j++) A[i + nf * j] = K[idx[i] + nd * idx[j]];
+    }
+    assert_int_equal(LAPACKE_dgesv(LAPACK_COL_MAJOR, nf, 1, A, nf, ipiv,
+                                   rhs, nf), 0);
+    for (i = 0; i < nd; i++) umax = fmax(umax, fabs(u[i]));
+    for (i = 0; i < nf; i++) {
+        if (idx[i] % 6 == 5) continue;          /* drilling: not in the field */
+        err = fmax(err, fabs(rhs[i] - u[idx[i]]));
+    }
+    return err / umax;
+}
+
+/* MacNeal-Harder patch (boundary nodes first) as quads and both
+ * triangulations; a skewed patch of unequal parallelograms. */
+static const int mh_q[5][4] = {
+    {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}, {4, 5, 6, 7}};
+static const int mh_t1[10][4] = {
+    {0, 1, 5, 0}, {0, 5, 4, 0}, {1, 2, 6, 0}, {1, 6, 5, 0}, {2, 3, 7, 0},
+    {2, 7, 6, 0}, {3, 0, 4, 0}, {3, 4, 7, 0}, {4, 5, 6, 0}, {4, 6, 7, 0}};
+static const int mh_t2[10][4] = {
+    {0, 1, 4, 0}, {1, 5, 4, 0}, {1, 2, 5, 0}, {2, 6, 5, 0}, {2, 3, 6, 0},
+    {3, 7, 6, 0}, {3, 0, 7, 0}, {0, 4, 7, 0}, {4, 5, 7, 0}, {5, 6, 7, 0}};
+/* 3 x 3 grid, x lines 0, 0.09, 0.24 and y lines 0, 0.05, 0.12 sheared by
+ * x += 0.6 y: four different parallelograms, node 8 interior */
+static double pg_x[9][2];
+static const int pg_q[4][4] = {
+    {0, 1, 8, 7}, {1, 2, 3, 8}, {8, 3, 4, 5}, {7, 8, 5, 6}};
+
+static void make_parallelograms(void)
+{
+    static const double gx[3] = {0, 0.09, 0.24}, gy[3] = {0, 0.05, 0.12};
+    /* boundary ring counter-clockwise, then the centre */
+    static const int ring[9][2] = {{0, 0}, {1, 0}, {2, 0}, {2, 1}, {2, 2},
+                                   {1, 2}, {0, 2}, {0, 1}, {1, 1}};
+    int i;
+    for (i = 0; i < 9; i++) {
+        pg_x[i][1] = gy[ring[i][1]];
+        pg_x[i][0] = gx[ring[i][0]] + 0.6 * pg_x[i][1];
+    }
+}
+
+static void test_shear_patch(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    static double K[54 * 54];
+    double f[54], u[54];
+    int free_all[54], free_w[54], nd, i, k;
+    double ts[2] = {0.01, 0.001};
+    patch mhq = {8, 5, 4, 4, ph_x, mh_q};
+    patch mht1 = {8, 10, 3, 4, ph_x, mh_t1};
+    patch mht2 = {8, 10, 3, 4, ph_x, mh_t2};
+    patch pgq = {9, 4, 4, 8, NULL, pg_q};
+    make_parallelograms();
+    pgq.x = (const double (*)[2])pg_x;
+    for (k = 0; k < 2; k++) {
+        /* MITC3: full body-couple patch test, both triangulations */
+        nd = shear_assemble(c, &mht1, ts[k], K, f, u);
+        for (i = 0; i < nd; i++) free_all[i] = i >= 6 * mht1.nbound;
+        assert_true(shear_solve(nd, K, f, u, free_all) < 1e-11);
+        nd = shear_assemble(c, &mht2, ts[k], K, f, u);
+        assert_true(shear_solve(nd, K, f, u, free_all) < 1e-11);
+        /* MITC4 on parallelograms: full body-couple test */
+        nd = shear_assemble(c, &pgq, ts[k], K, f, u);
+        for (i = 0; i < nd; i++) free_all[i] = i >= 6 * pgq.nbound;
+        assert_true(shear_solve(nd, K, f, u, free_all) < 1e-11);
+        /* MITC4 on the distorted patch: exact element energies (asserted
+         * in shear_assemble), transverse force equation with the
+         * rotations given */
+        nd = shear_assemble(c, &mhq, ts[k], K, f, u);
+        for (i = 0; i < nd; i++)
+            free_w[i] = i >= 6 * mhq.nbound && i % 6 == 2;
+        assert_true(shear_solve(nd, K, NULL, u, free_w) < 1e-11);
+    }
+}
+
 static void test_bad_element(void **state)
 {
     pz_ctx *c = (pz_ctx *)*state;
@@ -437,6 +640,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_reversal, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_patch, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_shear_patch, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_bad_element, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
