@@ -81,6 +81,11 @@ int dsn_freq_mag(pz_ctx *c, const pz_mat *A, const pz_mat *B,
     int p = Cm->m, m = B->n, i, st;
     double complex *G = NULL;
     double th = 2.0 * M_PI * f * T;
+    if (A->m != A->n || B->m != A->n || Cm->n != A->n
+        || (D != NULL && (D->m != p || D->n != m)))
+        return PZ_ERROR(c, PZ_ERR_INPUT, "frequency response: sizes A %dx%d,"
+                        " B %dx%d, C %dx%d do not match", A->m, A->n, B->m,
+                        B->n, Cm->m, Cm->n);
     G = (double complex *)pz_malloc(c, (size_t)p * (size_t)m + 1,
                                     sizeof(double complex));
     if (G == NULL) return PZ_ERR_NOMEM;

@@ -243,27 +243,63 @@ int dsn_design_run(pz_ctx *c, const dsn_model *m, const dsn_options *o,
             for (i = 0; i < d->ny; i++)
                 PZ_AT(d->Fy, i, j) = PZ_AT(m->F, d->iy[i], j);
     }
+    /* D between the chosen channels: y[k] is sampled before u[k] is
+     * written, so a feedthrough acts through the held u[k-1]; the plant
+     * state is then augmented with it (below, after the ZOH) */
+    d->n_model = n;
     if (m->D != NULL)
         for (j = 0; j < d->nu; j++)
-            for (i = 0; i < d->ny; i++)
-                if (PZ_AT(m->D, d->iy[i], d->iu[j]) != 0.0) {
+            for (i = 0; i < d->ny; i++) {
+                double v = PZ_AT(m->D, d->iy[i], d->iu[j]);
+                if (!isfinite(v)) {
                     st = PZ_ERROR(c, PZ_ERR_INPUT, "%s/D.mtx: the feedthrough"
-                                  " from actuator %s to sensor %s is %g, not "
-                                  "0: the design model (2.7) needs D = 0 "
-                                  "(use a reduced model without static "
-                                  "correction for the design)",
-                                  m->where ? m->where : "reduce",
+                                  " from actuator %s to sensor %s is not "
+                                  "finite", m->where ? m->where : "reduce",
                                   m->input_names ? m->input_names[d->iu[j]]
                                                  : "?",
                                   m->output_names ? m->output_names[d->iy[i]]
-                                                  : "?",
-                                  PZ_AT(m->D, d->iy[i], d->iu[j]));
+                                                  : "?");
                     goto done;
                 }
+                if (v != 0.0) d->held_input = 1;
+            }
     /* (2.2) */
     if ((st = dsn_zoh(c, m->A, Bsel, m->E, o->T, &d->Phi, &d->Gamma,
                       &d->Eps)) != PZ_OK)
         goto done;
+    /* D != 0: x_aug = [x; u[k-1]], Phi_aug = [Phi 0; 0 0], Gamma_aug =
+     * [Gamma; I], Eps_aug = [Eps; 0], C_aug = [C D]; n -> n + nu, and the
+     * controller form of controller.h holds unchanged */
+    if (d->held_input) {
+        pz_mat *P2 = NULL, *G2 = NULL, *E2 = NULL, *C2 = NULL;
+        int na = n + d->nu;
+        if ((st = pz_mat_new(c, na, na, &P2)) == PZ_OK
+            && (st = pz_mat_new(c, na, d->nu, &G2)) == PZ_OK
+            && (st = pz_mat_new(c, na, d->nw, &E2)) == PZ_OK)
+            st = pz_mat_new(c, d->ny, na, &C2);
+        if (st != PZ_OK) {
+            pz_mat_free(c, &P2); pz_mat_free(c, &G2);
+            pz_mat_free(c, &E2); pz_mat_free(c, &C2);
+            goto done;
+        }
+        for (j = 0; j < n; j++) {
+            for (i = 0; i < n; i++) PZ_AT(P2, i, j) = PZ_AT(d->Phi, i, j);
+            for (i = 0; i < d->ny; i++) PZ_AT(C2, i, j) = PZ_AT(d->Cy, i, j);
+        }
+        for (j = 0; j < d->nu; j++) {
+            for (i = 0; i < n; i++) PZ_AT(G2, i, j) = PZ_AT(d->Gamma, i, j);
+            PZ_AT(G2, n + j, j) = 1.0;
+            for (i = 0; i < d->ny; i++)
+                PZ_AT(C2, i, n + j) = PZ_AT(m->D, d->iy[i], d->iu[j]);
+        }
+        for (j = 0; j < d->nw; j++)
+            for (i = 0; i < n; i++) PZ_AT(E2, i, j) = PZ_AT(d->Eps, i, j);
+        pz_mat_free(c, &d->Phi); pz_mat_free(c, &d->Gamma);
+        pz_mat_free(c, &d->Eps); pz_mat_free(c, &d->Cy);
+        d->Phi = P2; d->Gamma = G2; d->Eps = E2; d->Cy = C2;
+        n = na;
+        d->n = n;
+    }
     /* (2.3)-(2.5) */
     if ((st = dsn_intmodel_new(c, o->form, o->freq_hz, o->mult, o->ntones,
                                o->T, d->ny, o->im_rtol, &d->im)) != PZ_OK)

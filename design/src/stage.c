@@ -533,13 +533,13 @@ static int dsn_stage_truth(pz_ctx *c, const pz_stage_in *in, const char *mode,
             st = PZ_WARN(c, fmt, in->dir, tr->modes, tr->fmax_truth,
                          tr->static_corr ? ", static correction" : "",
                          tr->r.rho, tr->r.unstable, what, tr->r.freq_hz,
-                         tr->r.rho, d->n / 2, tr->fmax_design, al, sl);
+                         tr->r.rho, d->n_model / 2, tr->fmax_design, al, sl);
         else
             st = PZ_ERROR(c, PZ_ERR_INPUT, fmt, in->dir, tr->modes,
                           tr->fmax_truth,
                           tr->static_corr ? ", static correction" : "",
                           tr->r.rho, tr->r.unstable, what, tr->r.freq_hz,
-                          tr->r.rho, d->n / 2, tr->fmax_design, al, sl);
+                          tr->r.rho, d->n_model / 2, tr->fmax_design, al, sl);
     }
 done:
     pz_mat_free(c, &A); pz_mat_free(c, &B); pz_mat_free(c, &C);
@@ -689,10 +689,20 @@ static int dsn_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     if (st == PZ_WARNING) rst = PZ_WARNING;
     st = PZ_OK;
     /* artifacts */
-    TRY(write_mat(c, w, "Phi.mtx", d->Phi, "Phi = e^{AT} (2.2)"));
-    TRY(write_mat(c, w, "Gamma.mtx", d->Gamma,
-                  "Gamma = int_0^T e^{At} dt B, chosen actuators (2.2)"));
+    TRY(write_mat(c, w, "Phi.mtx", d->Phi, d->held_input
+                  ? "[Phi 0; 0 0], Phi = e^{AT} (2.2), state [x; u[k-1]]"
+                  : "Phi = e^{AT} (2.2)"));
+    TRY(write_mat(c, w, "Gamma.mtx", d->Gamma, d->held_input
+                  ? "[Gamma; I], Gamma = int_0^T e^{At} dt B, chosen "
+                    "actuators (2.2), state [x; u[k-1]]"
+                  : "Gamma = int_0^T e^{At} dt B, chosen actuators (2.2)"));
     TRY(write_mat(c, w, "Eps.mtx", d->Eps, "Eps = int_0^T e^{At} dt E (2.2)"));
+    TRY(write_mat(c, w, "Cy.mtx", d->Cy,
+                  d->held_input
+                      ? "measurement matrix of the design plant: [C D] of "
+                        "the chosen sensors and actuators (state [x; u[k-1]])"
+                      : "measurement matrix of the design plant: the chosen "
+                        "sensor rows of C"));
     TRY(write_mat(c, w, "Phi_a.mtx", d->im->Phi_a,
                   o.form == DSN_IM_ROTATION
                       ? "internal model: rotation blocks, output-major"
@@ -749,6 +759,18 @@ static int dsn_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     }
     TRY(pz_ymap_set_int(c, man, "data.nx_plant", d->n));
     TRY(pz_ymap_set_int(c, man, "data.nx_ctrl", d->ctrl->Ac->n));
+    if (d->held_input) {
+        /* D != 0: the estimator's plant state is [x; u[k-1]] */
+        double hs[2];
+        hs[0] = d->n_model;
+        hs[1] = d->n;
+        TRY(pz_ymap_set_at(c, man, "data.feedthrough.held_input",
+                           pz_ynode_new_plain(c, "true")));
+        TRY(pz_ymap_set_int(c, man, "data.feedthrough.nx_model",
+                            d->n_model));
+        TRY(pz_ymap_set_reals(c, man, "data.feedthrough.held_input_states",
+                              hs, 2));
+    }
     {
         double p1[2], p2[2];
         p1[0] = 0; p1[1] = d->n;
@@ -815,7 +837,7 @@ const pz_stage_def dsn_stage = {
     "design",
     "discrete LQ controller with internal model and Kalman estimator",
     "Reads OUTDIR/reduce/ and the case's design section; writes\n"
-    "OUTDIR/design/: Phi Gamma Eps Phi_a Gamma_a Phi_d Gamma_d L Lest\n"
+    "OUTDIR/design/: Phi Gamma Eps Cy Phi_a Gamma_a Phi_d Gamma_d L Lest\n"
     "Ac Bc Cc Dc Bcu P M .mtx and analysis.yaml (paper eq. 2.1-2.12).\n"
     "Keys: design.T, actuators, sensors, frequencies, multiplicity,\n"
     "internal_model (rotation|companion), Q, R, Qw, Rv, solver (qz|sda),\n"

@@ -22,6 +22,7 @@
 #include "design/design.h"
 #include "design/expm.h"
 #include "design/lqg.h"
+#include "design/truth.h"
 #include "dsn_testutil.h"
 
 static const char *const in_names[6] = {"A1L", "A2L", "A3L",
@@ -550,13 +551,147 @@ static void test_bad_inputs(void **state)
         synth_free(c, &s);
         synth_load(c, &s);
     }
-    /* feedthrough D between the chosen channels */
-    PZ_AT(s.D, 1, 4) = 1e-6;
+    /* a non-finite feedthrough D between the chosen channels (a finite
+     * one is carried through the held input: test_feedthrough) */
+    PZ_AT(s.D, 1, 4) = NAN;
     opts_paper(&o);
     assert_status_msg(c, dsn_design_run(c, &s.m, &o, &d), PZ_ERR_INPUT,
-                      "D.mtx|A2R|S2L|D = 0");
+                      "D.mtx|A2R|S2L|not finite");
     pz_ctx_clear(c);
     assert_null(d);
+    synth_free(c, &s);
+}
+
+/* D != 0 (issue 5, item 2): y[k] is sampled before u[k] is written, so the
+ * feedthrough acts through the held u[k-1]; the design augments the plant
+ * state with it.  Checked against an independent closed loop built here
+ * from the reduced model itself (not from the design's augmented
+ * matrices): state [x; u[k-1]; s],
+ *     y[k] = C x[k] + D u[k-1] + F w[k],   u[k] = Cc s[k] + Dc y[k],
+ *     x[k+1] = Phi x + Gamma u + Eps w,    s[k+1] = Ac s + Bc y,
+ * with Phi, Gamma, Eps the ZOH of the 6-state model: stable, and the tones
+ * rejected (closed/open < 1e-6); also through dsn_truth_loop (the sim
+ * stage's loop form).  D = 5e-4 V/V, about a third of the A2R -> S2L DC
+ * gain -C A^-1 B = 1.38e-3 of the synthetic model (computed from
+ * tests/data/synthetic/reduce). */
+static void test_feedthrough(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    synth s;
+    dsn_options o;
+    dsn_design *d = NULL, *d0 = NULL;
+    pz_mat *Bs = NULL, *Phi = NULL, *G = NULL, *Ep = NULL, *Acl = NULL,
+           *Bw = NULL, *Cw = NULL, *Dw = NULL;
+    const dsn_controller *k;
+    dsn_truth_result tr, tr0;
+    const double Dv = 5e-4;
+    double *wr = NULL, rho = 0.0, mo[1], mc[1];
+    int st, n = 6, nc, N, i, j, q, iu = 4, iy = 1;
+    synth_load(c, &s);
+    PZ_AT(s.D, iy, iu) = Dv;
+    opts_paper(&o);
+    st = dsn_design_run(c, &s.m, &o, &d);
+    if (st < 0) print_error("%s\n", c->msg);
+    assert_true(st >= 0);
+    /* the augmented plant: [x; u[k-1]] */
+    assert_int_equal(d->held_input, 1);
+    assert_int_equal(d->n_model, 6);
+    assert_int_equal(d->n, 7);
+    assert_int_equal(d->Phi_d->n, 7 + 6);
+    assert_int_equal(d->ctrl->Ac->n, 13);
+    assert_int_equal(d->ctrl->n_est, 7);
+    assert_true(PZ_AT(d->Cy, 0, 6) == Dv);
+    assert_true(PZ_AT(d->Gamma, 6, 0) == 1.0);
+    for (j = 0; j < 7; j++) assert_true(PZ_AT(d->Phi, 6, j) == 0.0);
+    assert_true(PZ_AT(d->ctrl->Bcu, 6, 0) == 1.0);
+    assert_true(d->lq.spectral_radius < 1.0 && d->an->rho_closed < 1.0);
+    assert_true(d->an->max_ratio < 1e-6);
+    k = d->ctrl;
+    nc = k->Ac->n;
+    N = n + 1 + nc;
+    /* the independent loop from the 6-state model */
+    assert_int_equal(pz_mat_new(c, n, 1, &Bs), PZ_OK);
+    for (i = 0; i < n; i++) PZ_AT(Bs, i, 0) = PZ_AT(s.B, i, iu);
+    assert_int_equal(dsn_zoh(c, s.A, Bs, s.E, o.T, &Phi, &G, &Ep), PZ_OK);
+    assert_int_equal(pz_mat_new(c, N, N, &Acl), PZ_OK);
+    assert_int_equal(pz_mat_new(c, N, 1, &Bw), PZ_OK);
+    assert_int_equal(pz_mat_new(c, 1, N, &Cw), PZ_OK);
+    assert_int_equal(pz_mat_new(c, 1, 1, &Dw), PZ_OK);
+    {
+        double dc = PZ_AT(k->Dc, 0, 0), f = PZ_AT(s.F, iy, 0);
+        /* u = Dc C x + Dc D up + Cc s + Dc F w */
+        for (j = 0; j < n; j++) {
+            double cj = PZ_AT(s.C, iy, j);
+            for (i = 0; i < n; i++)
+                PZ_AT(Acl, i, j) = PZ_AT(Phi, i, j) + PZ_AT(G, i, 0) * dc * cj;
+            PZ_AT(Acl, n, j) = dc * cj;
+            for (i = 0; i < nc; i++)
+                PZ_AT(Acl, n + 1 + i, j) = PZ_AT(k->Bc, i, 0) * cj;
+            PZ_AT(Cw, 0, j) = cj;
+        }
+        for (i = 0; i < n; i++) PZ_AT(Acl, i, n) = PZ_AT(G, i, 0) * dc * Dv;
+        PZ_AT(Acl, n, n) = dc * Dv;
+        for (i = 0; i < nc; i++) PZ_AT(Acl, n + 1 + i, n) = PZ_AT(k->Bc, i, 0) * Dv;
+        PZ_AT(Cw, 0, n) = Dv;
+        for (j = 0; j < nc; j++) {
+            double cc = PZ_AT(k->Cc, 0, j);
+            for (i = 0; i < n; i++) PZ_AT(Acl, i, n + 1 + j) = PZ_AT(G, i, 0) * cc;
+            PZ_AT(Acl, n, n + 1 + j) = cc;
+            for (i = 0; i < nc; i++)
+                PZ_AT(Acl, n + 1 + i, n + 1 + j) = PZ_AT(k->Ac, i, j);
+        }
+        for (i = 0; i < n; i++)
+            PZ_AT(Bw, i, 0) = PZ_AT(Ep, i, 0) + PZ_AT(G, i, 0) * dc * f;
+        PZ_AT(Bw, n, 0) = dc * f;
+        for (i = 0; i < nc; i++) PZ_AT(Bw, n + 1 + i, 0) = PZ_AT(k->Bc, i, 0) * f;
+        PZ_AT(Dw, 0, 0) = f;
+    }
+    wr = (double *)test_malloc(2 * sizeof(double) * (size_t)N);
+    {
+        extern int dsn_eigvals(pz_ctx *, const pz_mat *, double *, double *);
+        assert_int_equal(dsn_eigvals(c, Acl, wr, wr + N), PZ_OK);
+    }
+    for (i = 0; i < N; i++)
+        if (hypot(wr[i], wr[N + i]) > rho) rho = hypot(wr[i], wr[N + i]);
+    test_free(wr);
+    assert_true(rho < 1.0);
+    /* the sim stage's loop form gives the same radius */
+    assert_int_equal(dsn_truth_loop(c, s.A, s.B, s.C, s.D, &iu, 1, &iy, 1,
+                                    o.T, k, &tr), PZ_OK);
+    assert_true(fabs(tr.rho - rho) < 1e-9);
+    for (q = 0; q < 3; q++) {
+        {
+            /* open loop of the 6-state model: C (zI - Phi)^-1 Eps + F */
+            pz_mat *C1 = NULL, *F1 = NULL;
+            assert_int_equal(pz_mat_new(c, 1, n, &C1), PZ_OK);
+            assert_int_equal(pz_mat_new(c, 1, 1, &F1), PZ_OK);
+            for (j = 0; j < n; j++) PZ_AT(C1, 0, j) = PZ_AT(s.C, iy, j);
+            PZ_AT(F1, 0, 0) = PZ_AT(s.F, iy, 0);
+            assert_int_equal(dsn_freq_mag(c, Phi, Ep, C1, F1, o.T, tones3[q],
+                                          mo), PZ_OK);
+            pz_mat_free(c, &C1);
+            pz_mat_free(c, &F1);
+        }
+        assert_int_equal(dsn_freq_mag(c, Acl, Bw, Cw, Dw, o.T, tones3[q], mc),
+                         PZ_OK);
+        print_message("D = %g: %.3f Hz closed/open %.3g\n", Dv, tones3[q],
+                      mc[0] / mo[0]);
+        assert_true(mo[0] > 0.0 && mc[0] < 1e-6 * mo[0]);
+    }
+    /* for contrast: the design that ignores D, closed with the same plant */
+    PZ_AT(s.D, iy, iu) = 0.0;
+    assert_true(dsn_design_run(c, &s.m, &o, &d0) >= 0);
+    assert_int_equal(d0->held_input, 0);
+    PZ_AT(s.D, iy, iu) = Dv;
+    assert_int_equal(dsn_truth_loop(c, s.A, s.B, s.C, s.D, &iu, 1, &iy, 1,
+                                    o.T, d0->ctrl, &tr0), PZ_OK);
+    print_message("D = %g: radius %.9f with the held-input design, %.9f with "
+                  "a design that ignores D\n", Dv, rho, tr0.rho);
+    dsn_design_free(c, &d0);
+    pz_mat_free(c, &Bs); pz_mat_free(c, &Phi); pz_mat_free(c, &G);
+    pz_mat_free(c, &Ep); pz_mat_free(c, &Acl); pz_mat_free(c, &Bw);
+    pz_mat_free(c, &Cw); pz_mat_free(c, &Dw);
+    dsn_design_free(c, &d);
     synth_free(c, &s);
 }
 
@@ -655,6 +790,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_kalman_forms, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_bad_inputs, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_feedthrough, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_sample_rates, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),

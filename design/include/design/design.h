@@ -69,9 +69,20 @@ void dsn_options_init(dsn_options *o);
 
 typedef struct dsn_design {
     double T;
-    int n, nu, ny, nw;                /* plant order, chosen channels       */
+    int n, nu, ny, nw;                /* plant order (of the estimator:
+                                         n_model + nu with held_input),
+                                         chosen channels                    */
+    int n_model;                      /* order of the reduced model         */
+    int held_input;                   /* 1: D != 0 between the channels: the
+                                         plant state is [x; u[k-1]] (y[k] is
+                                         sampled before u[k] is written, so
+                                         D acts through the held input):
+                                         Phi = [Phi_zoh 0; 0 0], Gamma =
+                                         [Gamma_zoh; I], Eps = [Eps_zoh; 0],
+                                         Cy = [C D]                         */
     int *iu, *iy;                     /* chosen columns of B / rows of C     */
-    pz_mat *Phi, *Gamma, *Eps;        /* (2.2): Gamma of the chosen inputs   */
+    pz_mat *Phi, *Gamma, *Eps;        /* (2.2): Gamma of the chosen inputs
+                                         (augmented when held_input)        */
     pz_mat *Cy, *Fy;                  /* chosen rows of C and F (Fy or NULL) */
     dsn_intmodel *im;                 /* (2.3)-(2.5)                         */
     pz_mat *Phi_d, *Gamma_d;          /* (2.7)                               */
@@ -89,8 +100,10 @@ typedef struct dsn_design {
  * digits the gains have).  PZ_ERR_INPUT, with a message naming the key or
  * channel: T <= 0; an unknown channel; no actuator/sensor; a tone <= 0 or
  * >= Nyquist, repeated, or one the companion form cannot carry at this T;
- * Q not PSD, R not PD (also Qw, Rv), weights of the wrong size; a nonzero
- * feedthrough D between the chosen channels; an actuator/sensor choice or
+ * Q not PSD, R not PD (also Qw, Rv), weights of the wrong size; a
+ * non-finite feedthrough D (a finite nonzero D between the chosen channels
+ * is carried through the held input, see held_input); an actuator/sensor
+ * choice or
  * tone that leaves the design model unstabilizable or the plant
  * undetectable (PBH test, naming the channels and the frequency); a sample
  * time at which no stabilizing gain can be computed (naming design.T).
