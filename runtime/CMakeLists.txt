@@ -27,8 +27,10 @@ target_link_libraries(pz_runtime_host
 set_target_properties(pz_runtime_host PROPERTIES PZ_PROVIDES_STAGE TRUE)
 
 # runtime/targets/linux: the real-time harness (clock_nanosleep pacing,
-# jitter histogram, the plant in a separate process over a socket pair).
-add_library(pz_runtime_linux targets/linux/rt_linux.c)
+# jitter histogram, the plant in a separate process over a socket pair in
+# lock step) and rt_hil.c (the plant process on its own clock over UDP on
+# 127.0.0.1: hardware in the loop).
+add_library(pz_runtime_linux targets/linux/rt_linux.c targets/linux/rt_hil.c)
 target_include_directories(pz_runtime_linux PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/targets/linux)
 target_compile_definitions(pz_runtime_linux PRIVATE _GNU_SOURCE)
 target_link_libraries(pz_runtime_linux PUBLIC pz_runtime_host PRIVATE pz_warnings m)

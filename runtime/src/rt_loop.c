@@ -32,6 +32,7 @@ void rt_loop_cfg_default(rt_loop_cfg *cfg, int ny, int nu)
     }
     cfg->stuck_samples = 200;
     cfg->max_dropped = 2;
+    cfg->max_missed = 50;
     cfg->recover_samples = 100;
     cfg->safe_policy = RT_SAFE_RESET;
 }
@@ -53,7 +54,7 @@ int rt_loop_init(rt_loop *L, const rt_loop_cfg *cfg, const rt_hal *hal,
     for (i = 0; i < cfg->nu; i++)
         if (!(cfg->u_min[i] <= (rt_real)0 && (rt_real)0 <= cfg->u_max[i]))
             return -1;
-    if (cfg->stuck_samples < 0 || cfg->max_dropped < 0
+    if (cfg->stuck_samples < 0 || cfg->max_dropped < 0 || cfg->max_missed < 0
         || cfg->recover_samples < 0)
         return -1;
     {   /* zero the whole struct without memset (no libc needed) */
@@ -217,6 +218,39 @@ void rt_loop_waited(rt_loop *L, long missed)
         L->overrun_count += missed > 0 ? missed : 1;
         L->active |= RT_F_OVERRUN;
         L->flags |= RT_F_OVERRUN;
+        if (missed > 0 && (L->cfg.max_missed == 0
+                           || missed <= L->cfg.max_missed)
+            && L->enabled && !L->safe) {
+            /* the missed ticks as dropped samples whose command could not
+             * be written: step the controller on the held sample with the
+             * command the actuator still holds, so that its internal
+             * model keeps time with the plant (a skipped step would be a
+             * phase slip of 2 pi f T per tone) */
+            rt_real u[RT_MAX_NU];
+            long k;
+            for (k = 0; k < missed; k++) {
+                L->ctrl.output(L->ctrl.s, L->y, u);
+                L->ctrl.update(L->ctrl.s, L->y, L->u_applied);
+                if (L->ctrl.status != NULL
+                    && (L->ctrl.status(L->ctrl.s) & L->ctrl.reset_mask)) {
+                    L->ctrl.reset(L->ctrl.s);
+                    L->ctrl_resets++;
+                    L->active |= RT_F_CTRL | RT_F_CRESET;
+                    L->flags |= RT_F_CTRL | RT_F_CRESET;
+                    break;
+                }
+            }
+        }
+        if (L->cfg.max_missed > 0 && missed > L->cfg.max_missed) {
+            /* the state is stale by more than the loop may hold: as a
+             * drop-out, the safe state until recover_samples good ticks */
+            L->dropout_count++;
+            if (!L->safe) L->safe_entries++;
+            L->safe = 1;
+            L->good_run = 0;
+            L->active |= RT_F_DROPOUT | RT_F_SAFE;
+            L->flags |= RT_F_DROPOUT | RT_F_SAFE;
+        }
     }
 }
 

@@ -267,34 +267,38 @@ void rt_plant_hold(rt_plant *p, const double *u)
     memcpy(p->u, u, (size_t)p->nu * sizeof(double));
 }
 
-void rt_plant_advance(rt_plant *p, const double *w)
+void rt_plant_step(rt_plant *p, const double *ws)
 {
     const int nx = p->nx, nu = p->nu, nw = p->nw;
-    int s, i, j;
+    int i, j;
     double *x = p->x, *t = p->tmp;
-    for (s = 0; s < p->substeps; s++) {
-        const double *ws = w != NULL ? w + (size_t)s * (size_t)nw : NULL;
-        for (i = 0; i < nx; i++) t[i] = 0.0;
-        for (j = 0; j < nx; j++) {         /* t = Phi x (nonzeros only) */
-            const double xj = x[j];
-            int k;
-            if (xj == 0.0) continue;
-            for (k = p->phi_p[j]; k < p->phi_p[j + 1]; k++)
-                t[p->phi_i[k]] += p->phi_x[k] * xj;
-        }
-        for (j = 0; j < nu; j++) {         /* + Gamma u */
-            const double uj = p->u[j];
-            const double *col = p->Gamma->x + (size_t)j * (size_t)nx;
-            if (uj == 0.0) continue;
-            for (i = 0; i < nx; i++) t[i] += col[i] * uj;
-        }
-        if (ws != NULL)
-            for (j = 0; j < nw; j++) {     /* + Eps w */
-                const double wj = ws[j];
-                const double *col = p->Eps->x + (size_t)j * (size_t)nx;
-                if (wj == 0.0) continue;
-                for (i = 0; i < nx; i++) t[i] += col[i] * wj;
-            }
-        memcpy(x, t, (size_t)nx * sizeof(double));
+    for (i = 0; i < nx; i++) t[i] = 0.0;
+    for (j = 0; j < nx; j++) {             /* t = Phi_h x (nonzeros only) */
+        const double xj = x[j];
+        int k;
+        if (xj == 0.0) continue;
+        for (k = p->phi_p[j]; k < p->phi_p[j + 1]; k++)
+            t[p->phi_i[k]] += p->phi_x[k] * xj;
     }
+    for (j = 0; j < nu; j++) {             /* + Gamma_h u */
+        const double uj = p->u[j];
+        const double *col = p->Gamma->x + (size_t)j * (size_t)nx;
+        if (uj == 0.0) continue;
+        for (i = 0; i < nx; i++) t[i] += col[i] * uj;
+    }
+    if (ws != NULL)
+        for (j = 0; j < nw; j++) {         /* + Eps_h w */
+            const double wj = ws[j];
+            const double *col = p->Eps->x + (size_t)j * (size_t)nx;
+            if (wj == 0.0) continue;
+            for (i = 0; i < nx; i++) t[i] += col[i] * wj;
+        }
+    memcpy(x, t, (size_t)nx * sizeof(double));
+}
+
+void rt_plant_advance(rt_plant *p, const double *w)
+{
+    int s;
+    for (s = 0; s < p->substeps; s++)
+        rt_plant_step(p, w != NULL ? w + (size_t)s * (size_t)p->nw : NULL);
 }

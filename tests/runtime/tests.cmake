@@ -7,7 +7,7 @@ set(PZ_LIBS_runtime pz_runtime_host pz_runtime_linux pz_design m)
 set(PZ_EXTRA_runtime_sim ${CMAKE_CURRENT_SOURCE_DIR}/support/rt_refctrl.c)
 set(PZ_EXTRA_runtime_linux ${CMAKE_CURRENT_SOURCE_DIR}/support/rt_refctrl.c)
 if(TARGET pz_codegen)
-  list(APPEND PZ_UNITS_runtime gen stage)
+  list(APPEND PZ_UNITS_runtime gen stage hil)
   list(APPEND PZ_LIBS_runtime pz_codegen)
   get_target_property(_rt_dsn_stage pz_design PZ_PROVIDES_STAGE)
   get_target_property(_rt_cg_stage pz_codegen PZ_PROVIDES_STAGE)
@@ -16,5 +16,7 @@ if(TARGET pz_codegen)
   endif()
   set(PZ_EXTRA_runtime_gen ${CMAKE_CURRENT_SOURCE_DIR}/support/rt_refctrl.c)
 endif()
+# hil: the plant process on its own clock, ~8 s of wall time (two runs at
+# 1 kHz), little CPU
 # paper: three design -> codegen -> sim pipelines, ~4 s (~10 s under the
 # sanitizers): part of the normal suite

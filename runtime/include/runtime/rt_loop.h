@@ -27,7 +27,16 @@
  * from a zero state.
  * Then the caller waits for the next tick (hal.wait, in rt_loop_run); a
  * wait that reports missed ticks is an overrun: counted and flagged, the
- * loop continues at the next tick (no catch-up burst).
+ * loop continues at the next tick (no catch-up burst of I/O).  The missed
+ * ticks are handled as dropped samples whose command could not be
+ * written: while control is on, the controller is stepped once per missed
+ * tick (ctrl.output, then ctrl.update with the held sample and the command
+ * the actuator still holds), so that its internal model keeps time with
+ * the plant instead of slipping 2 pi f T in phase per tone.  An overrun that
+ * missed more than cfg.max_missed ticks (the process was descheduled for
+ * that long: the controller's state is as stale as after a drop-out) is
+ * treated as a drop-out: RT_F_DROPOUT, the safe state, and the same
+ * recovery.
  *
  * A dropped sample (hal.read fails) holds the last good sample for up to
  * cfg.max_dropped consecutive ticks (the controller runs on it); more in a
@@ -113,6 +122,9 @@ typedef struct rt_loop_cfg {
     rt_real u_max[RT_MAX_NU];
     long stuck_samples;             /* identical samples = stuck; 0: off     */
     long max_dropped;               /* dropped reads held before a fault     */
+    long max_missed;                /* ticks one overrun may miss before the
+                                       controller state counts as stale (a
+                                       drop-out: safe state); 0: never      */
     long recover_samples;           /* good ticks before leaving safe state  */
     int safe_policy;                /* RT_SAFE_RESET or RT_SAFE_FREEZE       */
 } rt_loop_cfg;
@@ -153,7 +165,10 @@ void rt_loop_enable(rt_loop *L, int on);
  * Returns the RT_F_* bits of this tick. */
 uint32_t rt_loop_tick(rt_loop *L);
 
-/* Account for the result of hal.wait (missed ticks, or < 0 on failure). */
+/* Account for the result of hal.wait (missed ticks, or < 0 on failure):
+ * count and flag it, step the controller through the missed ticks, or
+ * enter the safe state when more than cfg.max_missed were missed (see the
+ * top). */
 void rt_loop_waited(rt_loop *L, long missed);
 
 /* Run n ticks: tick, then wait, n times.  Returns the sticky flags. */
@@ -164,7 +179,8 @@ void rt_loop_clear_flags(rt_loop *L);
 
 /* Default configuration for ny sensors and nu actuators: ranges [-10, 10]
  * V and [-200, 200] V, stuck after 200 samples, 2 dropped samples held,
- * 100 good ticks to recover, RT_SAFE_RESET. */
+ * an overrun of more than 50 ticks a drop-out, 100 good ticks to recover,
+ * RT_SAFE_RESET. */
 void rt_loop_cfg_default(rt_loop_cfg *cfg, int ny, int nu);
 
 #ifdef __cplusplus

@@ -82,6 +82,11 @@ void rt_plant_hold(rt_plant *p, const double *u);
 /* Advance one control period with the held u and the disturbance w given
  * per sub-step (w[j * nw + l], j < substeps; NULL for zero). */
 void rt_plant_advance(rt_plant *p, const double *w);
+/* Advance one sub-step h with the held u and the disturbance ws (nw
+ * values, NULL for zero): rt_plant_advance is substeps of these (same
+ * bits).  The real-time plant process (rt_hil.h) uses it to change the
+ * held u inside a period, at the sub-step a command arrives. */
+void rt_plant_step(rt_plant *p, const double *ws);
 
 #ifdef __cplusplus
 }

@@ -327,6 +327,7 @@ int rt_linux_run(rt_loop *L, double T, long n, long on_tick, rt_rt_stats *st)
         if (missed > 0) {
             st->overruns++;
             st->missed += missed;
+            if (missed > st->missed_max) st->missed_max = missed;
         }
         rt_loop_waited(L, missed);
         st->ticks++;

@@ -48,6 +48,7 @@ typedef struct rt_rt_stats {
     long ticks;                 /* ticks run                               */
     long overruns;              /* ticks whose work overran the deadline   */
     long missed;                /* deadlines skipped                        */
+    long missed_max;            /* most deadlines one overrun skipped       */
     double bin_us;              /* histogram bin width (us)                 */
     long hist[RT_HIST_BINS];    /* wake latency; last bin: >= its start     */
     double max_us, mean_us;     /* wake latency                             */
