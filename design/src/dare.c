@@ -148,9 +148,11 @@ done:
     return st;
 }
 
-int dsn_dare_residual(pz_ctx *c, const pz_mat *A, const pz_mat *B,
-                      const pz_mat *Q, const pz_mat *R, const pz_mat *P,
-                      double *rel)
+/* Res = A'PA - P - A'PB (R + B'PB)^-1 B'PA + Q (allocated); *rel its
+ * relative Frobenius norm */
+static int residual_mat(pz_ctx *c, const pz_mat *A, const pz_mat *B,
+                        const pz_mat *Q, const pz_mat *R, const pz_mat *P,
+                        double *rel, pz_mat **Rout)
 {
     pz_mat *PA = NULL, *Res = NULL, *BPA = NULL, *K = NULL;
     double np;
@@ -167,12 +169,20 @@ int dsn_dare_residual(pz_ctx *c, const pz_mat *A, const pz_mat *B,
     if ((st = pz_mat_axpy(c, 1.0, Q, Res)) != PZ_OK) goto done;
     np = pz_mat_norm_fro(P);
     *rel = pz_mat_norm_fro(Res) / (np > 0.0 ? np : 1.0);
+    if (Rout != NULL) { *Rout = Res; Res = NULL; }
 done:
     pz_mat_free(c, &PA);
     pz_mat_free(c, &Res);
     pz_mat_free(c, &BPA);
     pz_mat_free(c, &K);
     return st;
+}
+
+int dsn_dare_residual(pz_ctx *c, const pz_mat *A, const pz_mat *B,
+                      const pz_mat *Q, const pz_mat *R, const pz_mat *P,
+                      double *rel)
+{
+    return residual_mat(c, A, B, Q, R, P, rel, NULL);
 }
 
 int dsn_pbh_stabilizable(pz_ctx *c, const pz_mat *A, const pz_mat *B,
@@ -399,39 +409,40 @@ static int qz_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B,
                 PZ_AT(J, i, j) *= d[i] / d[j];
             }
     }
-    /* compress the input columns: Qf = full Q of QR(H(:, 2n:N)) */
-    if ((st = pz_mat_new(c, N, N, &Qf)) != PZ_OK) goto done;
+    /* compress the input columns: QR of H(:, 2n:N) = Qf R; the pencil
+     * restricted to the orthogonal complement of its range is rows m..N-1
+     * of Qf' [H J](:, 0:2n), applied by reflectors (dormqr), never formed */
+    if ((st = pz_mat_new(c, N, m > 0 ? m : 1, &Qf)) != PZ_OK) goto done;
     for (j = 0; j < m; j++)
         for (i = 0; i < N; i++) PZ_AT(Qf, i, j) = PZ_AT(H, i, n2 + j);
+    if ((st = pz_mat_sub(c, H, 0, 0, N, n2, &Hs)) != PZ_OK) goto done;
+    if ((st = pz_mat_sub(c, J, 0, 0, N, n2, &Js)) != PZ_OK) goto done;
     if (m > 0) {
         info = LAPACKE_dgeqrf(LAPACK_COL_MAJOR, N, m, Qf->x, N, tau);
         if (info == 0)
-            info = LAPACKE_dorgqr(LAPACK_COL_MAJOR, N, N, m, Qf->x, N, tau);
+            info = LAPACKE_dormqr(LAPACK_COL_MAJOR, 'L', 'T', N, n2, m, Qf->x,
+                                  N, tau, Hs->x, N);
+        if (info == 0)
+            info = LAPACKE_dormqr(LAPACK_COL_MAJOR, 'L', 'T', N, n2, m, Qf->x,
+                                  N, tau, Js->x, N);
         if (info != 0) {
-            st = PZ_ERROR(c, PZ_ERR_INTERNAL, "dgeqrf/dorgqr info %d",
+            st = PZ_ERROR(c, PZ_ERR_INTERNAL, "dgeqrf/dormqr info %d",
                           (int)info);
             goto done;
         }
-    } else {
-        for (i = 0; i < N; i++) PZ_AT(Qf, i, i) = 1.0;
     }
-    if ((st = pz_mat_sub(c, H, 0, 0, N, n2, &Hs)) != PZ_OK) goto done;
-    if ((st = pz_mat_sub(c, J, 0, 0, N, n2, &Js)) != PZ_OK) goto done;
-    {
-        pz_mat *Q2 = NULL;
-        if ((st = pz_mat_sub(c, Qf, 0, m, N, n2, &Q2)) != PZ_OK) goto done;
-        st = pz_mat_mul(c, 1, 0, Q2, Hs, &H2);
-        if (st == PZ_OK) st = pz_mat_mul(c, 1, 0, Q2, Js, &J2);
-        pz_mat_free(c, &Q2);
-        if (st != PZ_OK) goto done;
-    }
+    if ((st = pz_mat_sub(c, Hs, m, 0, n2, n2, &H2)) != PZ_OK) goto done;
+    if ((st = pz_mat_sub(c, Js, m, 0, n2, n2, &J2)) != PZ_OK) goto done;
     if ((st = pz_mat_new(c, n2, n2, &Z)) != PZ_OK) goto done;
     if ((st = pz_mat_new(c, 1, 1, &VL)) != PZ_OK) goto done;   /* unused Q */
-    info = LAPACKE_dgges(LAPACK_COL_MAJOR, 'N', 'V', 'N', sel_none, n2, H2->x,
-                         n2, J2->x, n2, &sdim, ar, ai, be, VL->x, 1, Z->x,
-                         n2);
+    /* dgges3: blocked Hessenberg-triangular reduction (dgghd3) and, since
+     * LAPACK 3.10, the multishift QZ with aggressive early deflation
+     * (dlaqz0); about twice as fast as dgges at n = 200 */
+    info = LAPACKE_dgges3(LAPACK_COL_MAJOR, 'N', 'V', 'N', sel_none, n2,
+                          H2->x, n2, J2->x, n2, &sdim, ar, ai, be, VL->x, 1,
+                          Z->x, n2);
     if (info != 0) {
-        snprintf(why, whysz, "QZ iteration failed (dgges info %d)",
+        snprintf(why, whysz, "QZ iteration failed (dgges3 info %d)",
                  (int)info);
         st = PZ_ERR_NUMERIC;
         goto done;
@@ -628,6 +639,7 @@ typedef struct cand {
     pz_mat *P, *K;
     double residual, asym, min_eig, max_eig, rho;
     int ok;
+    int refined;       /* 1: one Newton step was applied                 */
     char why[200];
 } cand;
 
@@ -693,7 +705,8 @@ done:
 /* relative condition estimate of the DARE at P (see the file header) */
 static int dare_cond(pz_ctx *c, const pz_mat *A0, const pz_mat *B0,
                      const pz_mat *Q0, const pz_mat *R, const pz_mat *P0,
-                     const pz_mat *K0, double *cond, double *sep_inv)
+                     const pz_mat *K0, double *cond, double *sep_inv,
+                     double *err)
 {
     pz_mat *Acl = NULL, *AclT = NULL, *Id = NULL, *S = NULL, *G = NULL,
            *Bt = NULL, *RiBt = NULL, *A = NULL, *B = NULL, *Q = NULL,
@@ -702,6 +715,7 @@ static int dare_cond(pz_ctx *c, const pz_mat *A0, const pz_mat *B0,
     int st, i, j, n = A0->n;
     *cond = HUGE_VAL;
     *sep_inv = HUGE_VAL;
+    *err = HUGE_VAL;
     /* state scaling x = D xs, D = diag(P_ii^-1/2), which gives the scaled
      * solution Ps = D P D a unit diagonal: the norm-wise estimate is then
      * not dominated by the units of the modal coordinates */
@@ -741,9 +755,18 @@ static int dare_cond(pz_ctx *c, const pz_mat *A0, const pz_mat *B0,
     if ((st = norm2(c, G, &nG)) != PZ_OK) goto done;
     if ((st = norm2(c, S, &nS)) != PZ_OK) goto done;
     *sep_inv = nS;
-    if (nP > 0.0)
+    if (nP > 0.0) {
+        double rs, npf = pz_mat_norm_fro(P);
         *cond = nS * (nQ + 2.0 * nA * nAcl * nP + nAcl * nAcl * nP * nP * nG)
                 / nP;
+        /* a-posteriori error estimate of P (the size of one Newton step,
+         * ||Omega^-1(Res)|| <= ||Omega^-1|| ||Res||), floored by the
+         * rounding level of the residual itself (cond eps) */
+        if ((st = dsn_dare_residual(c, A, B, Q, R, P, &rs)) != PZ_OK)
+            goto done;
+        *err = nS * rs * npf / nP;
+        if (*cond * DBL_EPSILON > *err) *err = *cond * DBL_EPSILON;
+    }
 done:
     pz_mat_free(c, &Acl); pz_mat_free(c, &AclT); pz_mat_free(c, &Id);
     pz_mat_free(c, &S); pz_mat_free(c, &G); pz_mat_free(c, &Bt);
@@ -796,6 +819,77 @@ done:
     return st;
 }
 
+/* One Newton (Kleinman-Hewer) step on a checked solution whose residual
+ * is above 1e-12: with Acl = A - B K(P), the correction X solves the Stein
+ * equation X - Acl' X Acl = Res(P) (Stein doubling), P1 = P + X.  P1 is
+ * checked like any solution and replaces P only when it passes with a
+ * smaller residual; otherwise P is kept.  The badly scaled modal designs
+ * (funnel, cond(P) ~ 4e12) come out of QZ with residuals of 1e-11..1e-10,
+ * and one step brings them to the rounding level. */
+static int newton_refine(pz_ctx *c, const pz_mat *A, const pz_mat *B,
+                         const pz_mat *Q, const pz_mat *R,
+                         const dsn_dare_opts *o, int want_rho, cand *x)
+{
+    pz_mat *Acl = NULL, *AclT = NULL, *Res = NULL, *X = NULL;
+    cand y;
+    double rel;
+    int st;
+    memset(&y, 0, sizeof(y));
+    if ((st = pz_mat_dup(c, A, &Acl)) != PZ_OK) goto done;
+    if ((st = pz_mat_gemm(c, 0, 0, -1.0, B, x->K, 1.0, Acl)) != PZ_OK)
+        goto done;
+    if ((st = pz_mat_transpose(c, Acl, &AclT)) != PZ_OK) goto done;
+    if ((st = residual_mat(c, A, B, Q, R, x->P, &rel, &Res)) != PZ_OK)
+        goto done;
+    st = stein_doubling(c, AclT, Res, 1e-8, &X);
+    if (st == PZ_ERR_NUMERIC) { st = PZ_OK; goto done; }  /* keep P */
+    if (st != PZ_OK) goto done;
+    if ((st = pz_mat_dup(c, x->P, &y.P)) != PZ_OK) goto done;
+    if ((st = pz_mat_axpy(c, 1.0, X, y.P)) != PZ_OK) goto done;
+    dsn_symmetrize(y.P);
+    if ((st = cand_check(c, A, B, Q, R, o->max_residual, want_rho, &y))
+        != PZ_OK)
+        goto done;
+    if (y.ok && y.residual < x->residual) {
+        y.refined = 1;
+        y.asym = x->asym;       /* the solver's own asymmetry */
+        cand_free(c, x);
+        *x = y;
+        memset(&y, 0, sizeof(y));
+    }
+done:
+    cand_free(c, &y);
+    pz_mat_free(c, &Acl);
+    pz_mat_free(c, &AclT);
+    pz_mat_free(c, &Res);
+    pz_mat_free(c, &X);
+    return st;
+}
+
+/* run one solver into x (solution and checks); PZ_OK unless memory or an
+ * internal error (a solver failure is x->ok = 0 with x->why) */
+static int run_solver(pz_ctx *c, const pz_mat *A, const pz_mat *B,
+                      const pz_mat *Q, const pz_mat *R, const dsn_dare_opts *o,
+                      dsn_dare_method m, int want_rho, cand *x, int *iters)
+{
+    int st;
+    *iters = 0;
+    if (m == DSN_DARE_QZ)
+        st = qz_solve(c, A, B, Q, R, o->balance, &x->P, x->why,
+                      sizeof(x->why));
+    else
+        st = sda_solve(c, A, B, Q, R, o->sda_maxit, &x->P, iters, x->why,
+                       sizeof(x->why));
+    if (st == PZ_ERR_NOMEM || st == PZ_ERR_INTERNAL) return st;
+    if (x->P == NULL) return PZ_OK;
+    if ((st = cand_check(c, A, B, Q, R, o->max_residual, want_rho, x))
+        != PZ_OK)
+        return st;
+    if (x->ok && x->residual > 1e-12) return newton_refine(c, A, B, Q, R, o,
+                                                           want_rho, x);
+    return PZ_OK;
+}
+
 int dsn_dare_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B,
                    const pz_mat *Q, const pz_mat *R, const dsn_dare_opts *oin,
                    pz_mat **P, pz_mat **K, dsn_dare_info *info)
@@ -804,7 +898,7 @@ int dsn_dare_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B,
     dsn_dare_info inf;
     cand cq, cs;
     cand *best = NULL, *other = NULL;
-    int st = PZ_OK, run_qz, run_sda, iters = 0;
+    int st = PZ_OK, run_qz = 0, run_sda = 0, iters = 0;
     const char *what;
     double digits;
     memset(&cq, 0, sizeof(cq));
@@ -823,58 +917,71 @@ int dsn_dare_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B,
         return st;
     inf.qz_residual = inf.sda_residual = -1.0;
     inf.crosscheck_diff = -1.0;
-    run_qz = o.method == DSN_DARE_QZ || o.crosscheck;
-    run_sda = o.method == DSN_DARE_SDA || o.crosscheck;
-    if (run_qz) {
-        st = qz_solve(c, A, B, Q, R, o.balance, &cq.P, cq.why,
-                      sizeof(cq.why));
-        if (st == PZ_ERR_NOMEM || st == PZ_ERR_INTERNAL) goto done;
-        st = PZ_OK;
-        if (cq.P != NULL
-            && (st = cand_check(c, A, B, Q, R, o.max_residual,
-                                o.method == DSN_DARE_QZ, &cq)) != PZ_OK)
-            goto done;
-    }
-    if (run_sda) {
-        st = sda_solve(c, A, B, Q, R, o.sda_maxit, &cs.P, &iters, cs.why,
-                       sizeof(cs.why));
-        if (st == PZ_ERR_NOMEM || st == PZ_ERR_INTERNAL) goto done;
-        st = PZ_OK;
-        if (cs.P != NULL
-            && (st = cand_check(c, A, B, Q, R, o.max_residual,
-                                o.method == DSN_DARE_SDA, &cs)) != PZ_OK)
-            goto done;
-        inf.sda_iterations = iters;
-    }
-    /* choose: the preferred solver's checked solution, unless it failed or
-     * the other one's residual is more than ten times smaller (and the
-     * preferred one's above 1e-13); the other one's closed-loop radius is
-     * computed only when it is taken */
+    inf.error_estimate = -1.0;
+    /* the preferred solver, with all its checks and the condition
+     * estimate; the other one cross-checks (o.crosscheck 2: always; 1,
+     * the default: when the preferred one fails a check, when its
+     * a-posteriori error estimate gives fewer than warn_digits digits, or
+     * when its residual is above 1e-12; 0: only as the fallback) */
     {
         cand *pref = o.method == DSN_DARE_QZ ? &cq : &cs;
         cand *alt = o.method == DSN_DARE_QZ ? &cs : &cq;
-        int take_alt = alt->ok && (!pref->ok
-                                   || (alt->residual * 10.0 < pref->residual
-                                       && pref->residual > 1e-13));
-        if (take_alt && alt->rho < 0.0) {
-            pz_mat *Acl = NULL;
-            if ((st = pz_mat_dup(c, A, &Acl)) != PZ_OK) goto done;
-            st = pz_mat_gemm(c, 0, 0, -1.0, B, alt->K, 1.0, Acl);
-            if (st == PZ_OK) st = dsn_spectral_radius(c, Acl, &alt->rho);
-            pz_mat_free(c, &Acl);
-            if (st != PZ_OK) goto done;
-            if (!(alt->rho < 1.0)) {
-                alt->ok = 0;
-                take_alt = 0;
-                snprintf(alt->why, sizeof(alt->why), "not stabilizing: "
-                         "spectral radius of A - BK = %.17g", alt->rho);
-            }
+        int need_alt;
+        double pcond = HUGE_VAL, psep = HUGE_VAL, perr = HUGE_VAL;
+        if ((st = run_solver(c, A, B, Q, R, &o, o.method, 1, pref, &iters))
+            != PZ_OK)
+            goto done;
+        if (o.method == DSN_DARE_QZ) run_qz = 1; else run_sda = 1;
+        if (o.method == DSN_DARE_SDA) inf.sda_iterations = iters;
+        if (pref->ok
+            && (st = dare_cond(c, A, B, Q, R, pref->P, pref->K, &pcond, &psep,
+                               &perr)) != PZ_OK)
+            goto done;
+        need_alt = o.crosscheck >= 2 || !pref->ok
+                   || (o.crosscheck == 1
+                       && (perr > pow(10.0, -o.warn_digits)
+                           || pref->residual > 1e-12));
+        if (need_alt) {
+            dsn_dare_method am = o.method == DSN_DARE_QZ ? DSN_DARE_SDA
+                                                         : DSN_DARE_QZ;
+            if ((st = run_solver(c, A, B, Q, R, &o, am, 0, alt, &iters))
+                != PZ_OK)
+                goto done;
+            if (am == DSN_DARE_QZ) run_qz = 1; else run_sda = 1;
+            if (am == DSN_DARE_SDA) inf.sda_iterations = iters;
         }
-        if (take_alt) {
-            best = alt; other = pref;
-            inf.fallback = pref->ok ? 2 : 1;
-        } else if (pref->ok) {
-            best = pref; other = alt;
+        /* choose: the preferred solver's checked solution, unless it
+         * failed or the other one's residual is more than ten times
+         * smaller (and the preferred one's above 1e-13); the other one's
+         * closed-loop radius is computed only when it is taken */
+        {
+            int take_alt = need_alt && alt->ok
+                           && (!pref->ok
+                               || (alt->residual * 10.0 < pref->residual
+                                   && pref->residual > 1e-13));
+            if (take_alt && alt->rho < 0.0) {
+                pz_mat *Acl = NULL;
+                if ((st = pz_mat_dup(c, A, &Acl)) != PZ_OK) goto done;
+                st = pz_mat_gemm(c, 0, 0, -1.0, B, alt->K, 1.0, Acl);
+                if (st == PZ_OK) st = dsn_spectral_radius(c, Acl, &alt->rho);
+                pz_mat_free(c, &Acl);
+                if (st != PZ_OK) goto done;
+                if (!(alt->rho < 1.0)) {
+                    alt->ok = 0;
+                    take_alt = 0;
+                    snprintf(alt->why, sizeof(alt->why), "not stabilizing: "
+                             "spectral radius of A - BK = %.17g", alt->rho);
+                }
+            }
+            if (take_alt) {
+                best = alt; other = pref;
+                inf.fallback = pref->ok ? 2 : 1;
+            } else if (pref->ok) {
+                best = pref; other = alt;
+                inf.cond = pcond;
+                inf.sep_inv = psep;
+                inf.error_estimate = perr;
+            }
         }
     }
     if (run_qz) {
@@ -888,15 +995,14 @@ int dsn_dare_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B,
                  cs.ok ? "" : cs.why);
     }
     if (best == NULL) {
-        double rho = cq.P ? cq.rho : (cs.P ? cs.rho : -1.0);
         st = PZ_ERROR(c, PZ_ERR_NUMERIC, "%s: no stabilizing solution (QZ: "
-                      "%s; SDA: %s)%s", what,
+                      "%s; SDA: %s)", what,
                       run_qz ? cq.why : "not run",
-                      run_sda ? cs.why : "not run",
-                      rho >= 0.0 ? "" : "");
+                      run_sda ? cs.why : "not run");
         goto done;
     }
     inf.method = best == &cq ? DSN_DARE_QZ : DSN_DARE_SDA;
+    inf.newton_steps = best->refined;
     inf.residual = best->residual;
     inf.asymmetry = best->asym;
     inf.min_eig = best->min_eig;
@@ -911,20 +1017,19 @@ int dsn_dare_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B,
         inf.crosscheck_diff = pz_mat_norm_fro(D) / pz_mat_norm_fro(best->K);
         pz_mat_free(c, &D);
     }
-    if ((st = dare_cond(c, A, B, Q, R, best->P, best->K, &inf.cond,
-                        &inf.sep_inv)) != PZ_OK)
+    if (inf.error_estimate < 0.0
+        && (st = dare_cond(c, A, B, Q, R, best->P, best->K, &inf.cond,
+                           &inf.sep_inv, &inf.error_estimate)) != PZ_OK)
         goto done;
-    /* digits of K: from the condition estimate and, when both solvers
-     * succeeded, from their disagreement (the larger error wins) */
+    /* digits of K: with the cross-check, the two independent solvers'
+     * disagreement (and the residual); without it, the a-posteriori error
+     * estimate (which includes the rounding floor cond eps) */
     {
-        /* with a cross-check: the two independent solvers' disagreement
-         * (and the residual); without: the norm-wise condition bound, which
-         * is pessimistic for badly scaled (modal) coordinates */
         double err = inf.residual;
         if (inf.crosscheck_diff >= 0.0) {
             if (inf.crosscheck_diff > err) err = inf.crosscheck_diff;
-        } else if (inf.cond * DBL_EPSILON > err) {
-            err = inf.cond * DBL_EPSILON;
+        } else if (inf.error_estimate > err) {
+            err = inf.error_estimate;
         }
         if (err < DBL_EPSILON) err = DBL_EPSILON;
         digits = err > 0.0 ? -log10(err) : 16.0;

@@ -443,7 +443,8 @@ static int dare_node(pz_ctx *c, pz_ynode *map, const char *prefix,
         {"asymmetry", i->asymmetry},
         {"spectral_radius", i->spectral_radius}, {"digits", i->digits},
         {"qz_residual", i->qz_residual}, {"sda_residual", i->sda_residual},
-        {"crosscheck_gain_diff", i->crosscheck_diff}};
+        {"crosscheck_gain_diff", i->crosscheck_diff},
+        {"error_estimate", i->error_estimate}};
     size_t q;
     for (q = 0; q < sizeof(f) / sizeof(f[0]) && st == PZ_OK; q++) {
         snprintf(k, sizeof(k), "%s.%s", prefix, f[q].name);
@@ -454,6 +455,9 @@ static int dare_node(pz_ctx *c, pz_ynode *map, const char *prefix,
     snprintf(k, sizeof(k), "%s.solver", prefix);
     st = pz_ymap_set_str(c, map, k, i->method == DSN_DARE_QZ ? "qz" : "sda");
     if (st != PZ_OK) return st;
+    snprintf(k, sizeof(k), "%s.newton_steps", prefix);
+    if ((st = pz_ymap_set_int(c, map, k, i->newton_steps)) != PZ_OK)
+        return st;
     snprintf(k, sizeof(k), "%s.sda_iterations", prefix);
     return pz_ymap_set_int(c, map, k, i->sda_iterations);
 }

@@ -56,7 +56,7 @@ static void check_set(pz_ctx *c, const char *name, dsn_dare_method m,
     oset_load(c, name, &o);
     dsn_dare_opts_init(&opt);
     opt.method = m;
-    opt.crosscheck = !alone;
+    opt.crosscheck = alone ? 0 : 2;   /* 0: fallback only; 2: always */
     opt.balance = balance;
     st = dsn_dare_solve(c, o.A, o.B, o.Q, o.R, &opt, &P, &K, &info);
     if (st != PZ_OK)
@@ -93,6 +93,50 @@ static void test_random_sets(void **state)
         check_set(c, sets[k], DSN_DARE_QZ, 0, 1, 1e-12, 1e-13);
         check_set(c, sets[k], DSN_DARE_QZ, 1, 0, 1e-12, 1e-13);
         check_set(c, sets[k], DSN_DARE_SDA, 1, 1, 1e-12, 1e-13);
+    }
+}
+
+/* the default cross-check policy (crosscheck = 1): on the well-conditioned
+ * random sets QZ's own checks suffice and SDA does not run; the
+ * a-posteriori error estimate (one Newton step's size, floored at cond
+ * eps) bounds the actual difference from scipy's P (oracle, residuals
+ * <= 3.6e-14) and gives >= 8 digits; SDA still runs as the fallback when
+ * QZ is made to fail (unbalanced QZ is not made to fail here: the
+ * companion test below shows the ill-conditioned path, where SDA runs) */
+static void test_auto_crosscheck(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    static const char *sets[] = {"random1", "random2", "random3", "random4",
+                                 "random5", "modal"};
+    int k;
+    for (k = 0; k < 6; k++) {
+        oset o;
+        dsn_dare_opts opt;
+        dsn_dare_info info;
+        pz_mat *P = NULL, *K = NULL;
+        double err;
+        oset_load(c, sets[k], &o);
+        dsn_dare_opts_init(&opt);
+        assert_int_equal(opt.crosscheck, 1);
+        assert_int_equal(dsn_dare_solve(c, o.A, o.B, o.Q, o.R, &opt, &P, &K,
+                                        &info), PZ_OK);
+        err = dt_reldiff(P, o.P);
+        print_message("%s: residual %.3g, error estimate %.3g, difference "
+                      "from scipy %.3g, digits %.1f, SDA %s\n", sets[k],
+                      info.residual, info.error_estimate, err, info.digits,
+                      info.sda_residual >= 0.0 ? "ran" : "not run");
+        assert_int_equal(info.method, DSN_DARE_QZ);
+        assert_true(info.error_estimate > 0.0);
+        assert_true(info.digits >= 8.0);
+        assert_true(err <= info.error_estimate + 1e-14);
+        if (info.sda_residual < 0.0) {
+            assert_true(info.crosscheck_diff < 0.0);
+            assert_true(info.residual <= 1e-12);
+            assert_true(info.error_estimate <= 1e-8);
+        }
+        pz_mat_free(c, &P);
+        pz_mat_free(c, &K);
+        oset_free(c, &o);
     }
 }
 
@@ -154,6 +198,8 @@ static void test_companion_cost(void **state)
     assert_non_null(strstr(c->warnings, "significant digits"));
     assert_true(info.spectral_radius < 1.0);
     assert_true(info.digits < 8.0);
+    /* the default policy ran the SDA cross-check (too few digits) */
+    assert_true(info.sda_residual >= 0.0 && info.qz_residual >= 0.0);
     assert_int_equal(dsn_lq_cost(c, A, B, Q, R, K, &J), PZ_OK);
     assert_int_equal(dsn_lq_cost(c, A, B, Q, R, Lref, &Jref), PZ_OK);
     /* scipy's gain costs 1.2872914341438042e18, computed in 45 digits by
@@ -259,6 +305,9 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_random_sets, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_auto_crosscheck,
+                                        pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_modal_set, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),

@@ -34,7 +34,12 @@ typedef enum { DSN_DARE_QZ = 0, DSN_DARE_SDA = 1 } dsn_dare_method;
 typedef struct dsn_dare_opts {
     dsn_dare_method method; /* preferred solver                            */
     int balance;            /* QZ: symplectic balancing (1, the default)    */
-    int crosscheck;         /* run the other solver too (1, the default)    */
+    int crosscheck;         /* when the other solver runs: 2 always; 1 (the
+                               default) when the preferred one fails a
+                               check, its a-posteriori error estimate gives
+                               fewer than warn_digits digits, or its
+                               residual is above 1e-12; 0 only when the
+                               preferred one fails (the fallback)          */
     int sda_maxit;          /* SDA iterations (0: 60)                       */
     double warn_digits;     /* warn when the gain has fewer digits (0: 8)   */
     double max_residual;    /* refuse a larger relative residual (0: 1e-3)  */
@@ -44,7 +49,7 @@ typedef struct dsn_dare_opts {
     const char *what_R;
 } dsn_dare_opts;
 
-/* Defaults (QZ, balanced, cross-checked). */
+/* Defaults (QZ, balanced, cross-check when needed: crosscheck = 1). */
 void dsn_dare_opts_init(dsn_dare_opts *o);
 
 typedef struct dsn_dare_info {
@@ -52,6 +57,9 @@ typedef struct dsn_dare_info {
     int fallback;           /* 1: the preferred solver failed (warning);
                                2: its residual was > 10x the other's and
                                > 1e-13, so the other's P was taken        */
+    int newton_steps;       /* 1: a residual above 1e-12 was reduced by one
+                               Newton (Kleinman-Hewer) step on the solver's
+                               P, X - Acl' X Acl = Res(P), P + X           */
     double residual;        /* ||Res(P)||_F / ||P||_F                       */
     double asymmetry;       /* max|P - P'| / max|P| before symmetrizing      */
     double min_eig, max_eig;/* extreme eigenvalues of P                     */
@@ -59,10 +67,14 @@ typedef struct dsn_dare_info {
     double cond;            /* relative condition estimate of the DARE      */
     double sep_inv;         /* ||Omega^-1||_2 of X -> X - Acl' X Acl       */
     double spectral_radius; /* max |eig(A - B K)|                           */
+    double error_estimate;  /* a-posteriori relative error estimate of P:
+                               ||Omega^-1|| ||Res|| / ||P|| (the size of one
+                               Newton step), at least cond eps; in the
+                               scaling of the condition estimate          */
     double digits;          /* estimated correct significant digits of K:
                                -log10 max(QZ/SDA gain difference, residual)
-                               with the cross-check; -log10(cond eps)
-                               without it                                 */
+                               when the other solver ran; -log10 max(
+                               error_estimate, residual) when it did not */
     int sda_iterations;     /* doubling steps (when SDA ran)                */
     double qz_residual;     /* residual of each solver (-1: did not run,    */
     double sda_residual;    /*  inf: failed)                                */
