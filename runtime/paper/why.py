@@ -176,13 +176,19 @@ def closed_loop(folder, e):
     Ecl = np.zeros(n)
     Ecl[:nx] = Eps[:, 0]
     return dict(Phi=Phi, Eps=Eps[:, 0], Acl=Acl, Ecl=Ecl, Cm=Cm, c=c, nx=nx,
-                fr=fr, meas=meas, r=nx // 2)
+                fr=fr, meas=meas, r=nx // 2, ba=B[nx // 2:, ai],
+                bw=E[nx // 2:, 0])
 
 
 def section_freq(folder, e, cl):
     T, nx, r = e['T'], cl['nx'], cl['r']
     print('  2. steady state, truth model + controller (ZOH at T = %g s):'
           % T)
+    print('     modal drive (B, E rows of dz/dt) and sense (C) of the four '
+          'lowest truth modes: %s %s, shaker %s, %s %s' % (
+              e['act'], ' '.join('%.2e' % v for v in cl['ba'][:4]),
+              ' '.join('%.2e' % v for v in cl['bw'][:4]), e['fb'],
+              ' '.join('%.2e' % v for v in cl['c'][:4])))
     print('     closed/open amplitude per tone; modal parts |Cm_i z_i| of '
           'the four lowest truth modes (%s Hz), open -> closed' %
           ', '.join('%.3f' % f for f in cl['fr'][:4]))
@@ -193,8 +199,14 @@ def section_freq(folder, e, cl):
                              cl['Ecl'])
         xc = zc[:nx]
         yo, yc = abs(cl['c'] @ xo), abs(cl['c'] @ xc)
-        print('     f%d = %.3f Hz: feedback %s closed/open %.2e' %
-              (i + 1, f, e['fb'], yc / yo if yo > 0 else float('nan')))
+        parts = []
+        for q in range(min(4, r)):
+            po = abs(cl['c'][q] * xo[q] + cl['c'][r + q] * xo[r + q])
+            pc = abs(cl['c'][q] * xc[q] + cl['c'][r + q] * xc[r + q])
+            parts.append('m%d %.2e->%.2e' % (q + 1, po, pc))
+        print('     f%d = %.3f Hz: feedback %s closed/open %.2e   %s' %
+              (i + 1, f, e['fb'], yc / yo if yo > 0 else float('nan'),
+               '  '.join(parts)))
         for j, p in enumerate(cl['meas']):
             mo, mc = cl['Cm'][j] @ xo, cl['Cm'][j] @ xc
             parts = []
