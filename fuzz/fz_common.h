@@ -41,9 +41,14 @@ extern "C" {
 extern long fz_fail_at;
 extern int fz_injected;
 
-/* The memory budget of the harnesses' contexts (ctx.mem_limit), below
- * scripts/fuzz.sh's -malloc_limit_mb=1024 and -rss_limit_mb=2048. */
-#define FZ_MEM_LIMIT ((size_t)256 << 20)
+/* The memory budget of the harnesses' contexts (ctx.mem_limit), well
+ * below scripts/fuzz.sh's -malloc_limit_mb=1024 and -rss_limit_mb=2048,
+ * and small enough that a valid input declaring the largest arrays the
+ * budget allows (a 0 x 4e6 sparse matrix: 32 MB of column pointers,
+ * written and read back) runs in well under the 10 s timeout under
+ * ASan (with 256 MB, 0 x 20000020 timed out:
+ * fuzz/regressions/mm_sparse/timeout-20000020-columns). */
+#define FZ_MEM_LIMIT ((size_t)32 << 20)
 
 /* A fresh context for one input (quiet; no log, memory budget
  * FZ_MEM_LIMIT). */
