@@ -4,6 +4,7 @@
  *                                      qz   (QZ alone, with the checks)
  *                                      sda  (SDA alone, with the checks)
  * Built and run by bench/design/run.py (not part of the product). */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -63,13 +64,19 @@ int main(int argc, char **argv)
         snprintf(p, sizeof(p), "%s/P_pz_%s.mtx", argv[1], argv[2]);
         pz_mm_write_dense(&c, p, P, NULL);
     }
+    /* JSON has no inf/nan: non-finite values are written as -1 (status
+     * < 0 says the solution is absent) */
+#define FIN(x) (isfinite(x) ? (x) : -1.0)
     printf("{\"status\": %d, \"time\": %.6g, \"residual\": %.6g, "
            "\"cond\": %.6g, \"digits\": %.3g, \"rho\": %.17g, "
            "\"solver\": \"%s\", \"qz_residual\": %.6g, "
-           "\"sda_residual\": %.6g, \"msg\": \"", st, t[0],
-           info.residual, info.cond, info.digits, info.spectral_radius,
-           info.method == DSN_DARE_QZ ? "qz" : "sda", info.qz_residual,
-           info.sda_residual);
+           "\"sda_residual\": %.6g, \"error_estimate\": %.6g, "
+           "\"newton_steps\": %d, \"msg\": \"", st, t[0],
+           FIN(info.residual), FIN(info.cond), FIN(info.digits),
+           FIN(info.spectral_radius),
+           info.method == DSN_DARE_QZ ? "qz" : "sda", FIN(info.qz_residual),
+           FIN(info.sda_residual), FIN(info.error_estimate),
+           info.newton_steps);
     for (k = 0; c.msg[k] && k < 300; k++)
         if (c.msg[k] != '"' && c.msg[k] != '\\') putchar(c.msg[k]);
     printf("\"}\n");

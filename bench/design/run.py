@@ -212,20 +212,28 @@ READING = """
 ## Reading
 
 - Accuracy: on every case scipy solves, our residual is within
-  max(2x scipy's, 1e-13) (verdict `ok`); on the rotation designs (the
-  default of the design stage) it is equal or better at 1-50 kHz and about
-  1e-13 at 100 kHz.
+  max(2x scipy's, 1e-13) (verdict `ok`); a QZ residual above 1e-12 gets one
+  Newton step (rotation-1kHz: QZ 2.4e-12 -> 1.2e-16; companion-1kHz: QZ
+  6.7e-5 -> 1.5e-7, against scipy's 5.9e-5).
 - Where scipy fails (the companion form at 10 and 100 kHz: it returns a
   gain whose closed loop is unstable, spectral radius 1.03 and 1.09, without
   an error), ours refuses with the reason (`no stabilizing solution`, with
   the QZ and SDA reasons); the design stage refuses the companion form there
   even earlier, because eig(Phi_a) misses the tones.
-- Time: both are dominated by the QZ of the 2n x 2n pencil.  The QZ solver
-  alone (`ours ms (qz)`, with its checks and the condition estimate) is
-  about as fast as scipy or faster; the full call adds the SDA cross-check
-  (cheap: 10 ms at n = 60 for SDA with all its checks) and costs 0.7-0.8x
-  scipy at n = 12 and up to 1.5x at n = 60 under load: the price of the
-  always-on cross-check.  `slower` marks the cases where the full call lost.
+- Time (`time ours/scipy` < 1 everywhere in this run): the QZ is `dgges3`
+  (blocked Hessenberg-triangular reduction, multishift QZ with aggressive
+  early deflation) with the input compression applied by reflectors, and
+  the SDA cross-check runs only where the QZ solution's own checks cannot
+  certify it (`SDA ran`: a failed check, an a-posteriori error estimate
+  ||Omega^-1|| ||Res|| / ||P|| (floored at cond eps) above 1e-8, or a
+  residual above 1e-12): the companion case, modal-n200-100kHz and
+  random-n200, whose norm-wise estimates (5e-8, 1e-6) are pessimistic
+  (the cross-check then shows 9.3 and 12.3 digits).  Those runs cost QZ +
+  SDA and are the closest to scipy (0.96-0.97 here).  `slower` would mark
+  a case where the full call lost.  The machine is shared (load average
+  below): absolute times move by up to 2x between runs (scipy's
+  modal-n60-1kHz took 14 ms in one run and 27 ms in this one); residuals
+  do not.
 """
 
 
@@ -243,14 +251,20 @@ def write_md(rows):
                 platform.processor() or platform.machine()))
     L.append("Residual = ||A'PA - P - A'PB (R + B'PB)^-1 B'PA + Q||_F / "
              "||P||_F, computed by the script for every solution; rho = "
-             "spectral radius of A - BK.  Times are the minimum over the repetitions for both (the machine is shared; the minimum is the least load-sensitive).  `full` = dsn_dare_solve as the "
-             "design stage calls it (QZ on the balanced extended pencil, SDA "
-             "cross-check, condition estimate, all checks); `qz` = the QZ "
-             "solver alone with its checks.  Times are medians.\n")
+             "spectral radius of A - BK.  Times are the minimum over the "
+             "repetitions for both, measured one after the other in the same "
+             "run (the machine is shared; the minimum is the least "
+             "load-sensitive).  `full` = dsn_dare_solve as the design stage "
+             "calls it (QZ on the balanced extended pencil with all checks, "
+             "the condition and a-posteriori error estimates, one Newton "
+             "step when the residual is above 1e-12, and the SDA cross-check "
+             "when the QZ solution fails a check, has fewer than 8 estimated "
+             "digits or a residual above 1e-12: column `SDA ran`); `qz` = "
+             "crosscheck 0 (SDA only as the fallback).\n")
     L.append("| case | n | scipy res | scipy rho | scipy ms | ours res "
-             "(full) | solver | digits | ours ms (full) | ours res (qz) | "
-             "ours ms (qz) | verdict |")
-    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
+             "(full) | solver | SDA ran | digits | ours ms (full) | time "
+             "ours/scipy | ours res (qz) | ours ms (qz) | verdict |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         f, q = r["full"], r["qz"]
         sres = r.get("scipy_res")
@@ -268,13 +282,16 @@ def write_md(rows):
             verdict = ("scipy failed (%s); ours %s" %
                        (why[:40], "stabilizing, res %.2g" % ores if ok
                         else "refused: " + f["msg"][:60]))
-        L.append("| %s | %d | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |"
+        L.append("| %s | %d | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |"
                  % (r["case"], r["n"], fmt(sres),
                     fmt(r.get("scipy_rho"), "%.9f"),
                     fmt(1e3 * r["scipy_time"], "%.3g"), fmt(ores),
                     f.get("solver", "-") if ok else "-",
+                    ("yes" if f.get("sda_residual", -1) >= 0 else "no")
+                    if ok else "-",
                     fmt(f.get("digits"), "%.1f") if ok else "-",
                     fmt(1e3 * f.get("time", 0), "%.3g"),
+                    fmt(f.get("time", 0) / r["scipy_time"], "%.2f"),
                     fmt(r.get("qz_res")),
                     fmt(1e3 * q.get("time", 0), "%.3g"), verdict))
     L.append("")
