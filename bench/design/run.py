@@ -299,8 +299,18 @@ def write_md(rows):
              "(other work shares the machine: times are indicative, "
              "residuals are exact)." % (os.getloadavg() + (os.cpu_count(),)))
     L.append(READING)
-    with open(os.path.join(HERE, "results.md"), "w") as fh:
-        fh.write("\n".join(L) + "\n")
+    # keep the hand-written sections that follow the benchmark (the
+    # spillover sweep tables, '# Spillover' onwards)
+    path = os.path.join(HERE, "results.md")
+    keep = ""
+    if os.path.exists(path):
+        with open(path) as fh:
+            old = fh.read()
+        k = old.find("\n# Spillover")
+        if k >= 0:
+            keep = "\n" + old[k:].lstrip("\n")
+    with open(path, "w") as fh:
+        fh.write("\n".join(L) + "\n" + keep)
 
 
 if __name__ == "__main__":
