@@ -771,13 +771,15 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
                   " *   int64_t accumulators; every partial sum is bounded by\n"
                   " *   2^%.2f < 2^63 by construction.  One rounding per state\n"
                   " *   update; states and outputs saturate (status bits).\n"
-                  " *   Closed-loop L1 bounds of the states (x2 headroom) set\n"
+                  " *   Closed-loop L1 bounds of the states (x%g headroom) set\n"
                   " *   the scales.", coeft,
-                  log2(im->acc_bound > 0 ? im->acc_bound : 1.0));
+                  log2(im->acc_bound > 0 ? im->acc_bound : 1.0),
+                  s->headroom > 0 ? s->headroom : 2.0);
     else
-        sb_printf(&doc, " *   States saturate at +-1 (their scale is twice "
+        sb_printf(&doc, " *   States saturate at +-1 (their scale is %s "
                   "the closed-loop L1 bound);\n *   the output at the "
-                  "actuator limit; each sets a status bit.");
+                  "actuator limit; each sets a status bit.",
+                  s->headroom > 2.0 ? "four times" : "twice");
     if (!st)
         st = kv_take(c, &t, "SCALING_DOC", &doc);
     for (k = 0; k < r->nblk; k++) {

@@ -10,7 +10,9 @@
  * |v_l| <= v_peak (4 noise_rms + half an ADC LSB) the bound of output i is
  * sum_j L1_ij amp_j.  The sum is run until the impulse response has decayed
  * to 1e-10 of its start (tail below 1e-10 / (1 - rho) relative).
- * Each block gets the scale S = 2^ceil(log2(2 max bound)) (x2 headroom).
+ * Each block gets the scale S = 2^ceil(log2(h max bound)), headroom h = 2,
+ * or 4 when the bound of u exceeds the actuator's range (the loop then
+ * saturates on its worst-case input; an empirical margin, see below).
  * Workspace O((np + nz)^2).  Fails (PZ_ERR_NUMERIC) when the closed loop is
  * not stable or the sum does not converge in 5e7 steps.
  */
@@ -181,6 +183,21 @@ void cg_scale_free(pz_ctx *c, cg_scale **s)
     PZ_FREE(c, s);
 }
 
+void cg_scale_rescale(const cg_real *r, cg_scale *s, double headroom)
+{
+    int k, i;
+    s->headroom = headroom;
+    for (k = 0; k < r->nblk; k++) {
+        double b = 0.0, S;
+        for (i = r->bstart[k]; i < r->bstart[k + 1]; i++)
+            if (s->bound[i] > b)
+                b = s->bound[i];
+        S = b > 0.0 ? ldexp(1.0, (int)ceil(log2(headroom * b))) : 1.0;
+        for (i = r->bstart[k]; i < r->bstart[k + 1]; i++)
+            s->S[i] = S;
+    }
+}
+
 int cg_scale_compute(pz_ctx *c, const cg_real *r, const cg_plant *p,
                      const cg_hw *hw, cg_scale **out)
 {
@@ -287,15 +304,20 @@ int cg_scale_compute(pz_ctx *c, const cg_real *r, const cg_plant *p,
         else
             s->ubound[i - nz - ny] = b;
     }
-    for (k = 0; k < r->nblk; k++) {
-        double b = 0.0, S;
-        for (i = r->bstart[k]; i < r->bstart[k + 1]; i++)
-            if (s->bound[i] > b)
-                b = s->bound[i];
-        S = b > 0.0 ? ldexp(1.0, (int)ceil(log2(2.0 * b))) : 1.0;
-        for (i = r->bstart[k]; i < r->bstart[k + 1]; i++)
-            s->S[i] = S;
+    /* headroom: x2; x4 when the linear loop's u can exceed the actuator's
+     * range (min(limit, gain u_fs) patch V): then the output clamps, the
+     * internal model is held and the loop leaves the linear regime the
+     * L1 bound is for (measured on the funnel, tests/codegen/
+     * test_funnel.c: on the linear worst-case sequences at
+     * amplitude_max, states reach up to 2.3x their bound) */
+    s->headroom = 2.0;
+    {
+        double urange = fmin(hw->amp_limit, hw->amp_gain * hw->u_fs);
+        for (i = 0; i < nu; i++)
+            if (s->ubound[i] > urange)
+                s->headroom = 4.0;
     }
+    cg_scale_rescale(r, s, s->headroom);
     st = PZ_OK;
 done:
     pz_mat_free(c, &Acl);

@@ -206,6 +206,22 @@ static int cg_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
         goto done;
     }
     TRY(cg_scale_compute(c, r, &in->p, &hw, &s));
+    if (numeric == CG_NUM_FIXED && s->headroom > 2.0) {
+        /* x4 headroom (the output can clamp on the worst-case input) only
+         * where the word length carries it: when the rounding bound with
+         * it exceeds the ADC noise, x2 (the bound decides with that) */
+        cg_impl *t = NULL;
+        int l, over = 0;
+        if (cg_impl_build_ex(c, r, s, &in->p, &hw, numeric, cb, sb, 1, &t)
+            == PZ_OK) {
+            for (l = 0; l < t->ny; l++)
+                over = over || t->yround[l] > t->noise_floor;
+        } else
+            over = 1;
+        cg_impl_free(c, &t);
+        if (over)
+            cg_scale_rescale(r, s, 2.0);
+    }
     st = cg_impl_build(c, r, s, &in->p, &hw, numeric, cb, sb, &im);
     if (st == PZ_ERR_INPUT) {
         /* name the place of the key in the case file */
@@ -251,6 +267,7 @@ static int cg_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     TRY(pz_ymap_set_real(c, man, "data.y_fullscale", hw.y_fs));
     TRY(pz_ymap_set_real(c, man, "data.u_fullscale", hw.u_fs));
     TRY(pz_ymap_set_real(c, man, "data.u_limit_fraction", im->ulim));
+    TRY(pz_ymap_set_real(c, man, "data.headroom", s->headroom));
     TRY(pz_ymap_set_real(c, man, "data.equivalence_error", err));
     TRY(pz_ymap_set_real(c, man, "data.realization_cond", r->cond_P));
     TRY(pz_ymap_set_real(c, man, "data.closed_loop.spectral_radius", im->rho_d));

@@ -130,7 +130,12 @@ int cg_real_check(pz_ctx *c, const cg_design *d, const cg_real *r,
 typedef struct cg_scale {
     int nz, ny, nu;
     double *bound;        /* nz L1 bound of |z_i| (no headroom)            */
-    double *S;            /* nz power-of-two scale (>= 2 bound), per block */
+    double *S;            /* nz power-of-two scale (>= headroom x bound),
+                             per block                                     */
+    double headroom;      /* 2, or 4 when some ubound exceeds the actuator's
+                             range min(amp_limit, amp_gain u_fs): the output
+                             then clamps on the worst-case input and the
+                             states can exceed their linear bounds        */
     double *ybound;       /* ny L1 bound of |y| (V)                        */
     double *ubound;       /* nu L1 bound of |u| (patch V)                  */
     double rho;           /* closed-loop spectral radius                   */
@@ -140,10 +145,14 @@ typedef struct cg_scale {
 
 /* Closed-loop L1 bounds of z, y and u for |w_j| <= w_max and
  * |v_l| <= v_peak (sensor noise), plant and realization unsaturated; S_i
- * the smallest power of two >= 2 bound, one per block (the largest of its
- * states).  PZ_ERR_NUMERIC when the closed loop is not stable. */
+ * the smallest power of two >= headroom x bound, one per block (the
+ * largest of its states).  PZ_ERR_NUMERIC when the closed loop is not stable. */
 int cg_scale_compute(pz_ctx *c, const cg_real *r, const cg_plant *p,
                      const cg_hw *hw, cg_scale **s);
+/* Recompute the scales of s for another headroom h (>= 1): S_i the
+ * smallest power of two >= h x the largest bound of its block.  No
+ * allocation. */
+void cg_scale_rescale(const cg_real *r, cg_scale *s, double headroom);
 void cg_scale_free(pz_ctx *c, cg_scale **s);
 
 /* The implementation: normalized tables (and integers for fixed point).

@@ -29,8 +29,8 @@
  *   the scales.
  *
  * Blocks (state = scale x stored fraction; bound = closed-loop worst case
- * for the hardware section's disturbance and noise, before the x2
- * headroom):
+ * for the hardware section's disturbance and noise, before the headroom
+ * above):
  *   x[0]: real pole, scale 2^0, bound 0.3
  *   x[1..2]: normal pair, scale 2^1, bound 0.7
  *   x[3..4]: resonator, scale 2^2, bound 1.5, 7.95775 Hz
