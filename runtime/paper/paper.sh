@@ -10,6 +10,10 @@
 #   e2  three sines, f1 design,    A2R-S2L     (Fig. 6)
 #   e3  three sines, f1-f3 design, A2R-S2L     (Fig. 7, and Fig. 9)
 #   e4  three sines, f1-f3 design, A2R-S1R     (Fig. 8)
+# and, for the comparison of the two realizations of the internal model,
+#   e3c the f1-f3 design of e3 in the companion form (2.4) exactly as the
+#       paper wrote it (design stage only: codegen refuses the companion
+#       form, docs/codegen.md)
 # and OUT/report.md: our metrics (fixed in issue 7: RMS over the 2 s
 # before switch-on vs [1, 3) s after it) beside the paper's numbers, with
 # the plots.  The metric is not tuned to fit; where the ordering differs
@@ -76,10 +80,45 @@ run() {   # name frequencies sensor excitation
 }
 FAILED=0
 
+run_design() {   # name frequencies sensor internal_model: the design stage only
+    d="$OUT/$1"
+    rm -rf "$d"
+    mkdir -p "$d"
+    for s in fe reduce; do
+        [ -d "$OUT/base/$s" ] && cp -r "$OUT/base/$s" "$d/$s"
+    done
+    if ! "$PZ" -q design "$CASE" -o "$d" --set "design.frequencies=$2" \
+            --set "design.sensors=[$3]" --set "design.internal_model=$4" \
+            --set design.truth_check=warn 2> "$d/stderr.txt"; then
+        echo "design: $(grep -m1 'error' "$d/stderr.txt" | sed 's/^piezoshell: error: //')" \
+            > "$d/FAILED"
+        echo "paper: $1 failed at design (see $d/stderr.txt)" >&2
+        FAILED=1
+    fi
+}
+
 run e1 "[$F1]" S2L "$SINE1"
 run e2 "[$F1]" S2L "$SINE3"
 run e3 "[$F1, $F2, $F3]" S2L "$SINE3"
 run e4 "[$F1, $F2, $F3]" S1R "$SINE3"
+run_design e3c "[$F1, $F2, $F3]" S2L companion
+
+# a value of a manifest by its dotted path (data.lq.residual), block style
+mval() {   # file dotted.key
+    awk -v want="$2" '
+        /^[ ]*(#|$)/ { next }
+        {
+            match($0, /^ */); ind = RLENGTH / 2; line = substr($0, RLENGTH + 1)
+            if (line ~ /^- /) next
+            k = line; sub(/:.*/, "", k)
+            v = line; if (index(v, ":")) sub(/^[^:]*: */, "", v); else v = ""
+            path[ind] = k; p = path[0]
+            for (i = 1; i <= ind; i++) p = p "." path[i]
+            if (p == want) { gsub(/"/, "", v); print v; exit }
+        }' "$1"
+}
+g3() { awk -v x="$1" 'BEGIN { if (x == "") print "-"; else if (x !~ /^[-+]?[0-9.]/) print x; else printf "%.3g", x }'; }
+f6() { awk -v x="$1" 'BEGIN { if (x == "") print "-"; else printf "%.6f", x }'; }
 
 # value of a top-level key, or of key under a top-level section
 val() {   # file key [section]
@@ -169,6 +208,60 @@ R="$OUT/report.md"
         echo "  2.1 against 6.0, 3.85, 3.9 for modes 1..3; tests/data/synthetic/README.md),"
         echo "  so A2R-S1R observes f2 about 28 times worse: the participation numbers"
         echo "  that explain the pair comparison.  The funnel's own layout may differ."
+    fi
+    echo
+    echo "## Internal model: rotation blocks (e3) against the companion form (2.4) (e3c)"
+    echo
+    echo "The f1-f3 design, A2R-S2L, Q = I, R = 10, the case's Qw and Rv; e3 with"
+    echo "the rotation-block internal model (the default), e3c with the companion"
+    echo 'form exactly as the paper wrote it.  From `<experiment>/design/manifest.yaml`'
+    echo '(`data.lq`, `data.closed_loop`, `data.truth`) and `sim/metrics.yaml`.'
+    echo
+    echo "| form | LQ residual | digits of L | cond(P) | condition estimate | design loop radius | plant + controller radius | truth-model radius (worst pole) | worst tone closed/open | measurement points ratio |"
+    echo "|---|---|---|---|---|---|---|---|---|---|"
+    for e in e3 e3c; do
+        m="$OUT/$e/design/manifest.yaml"
+        case $e in e3) form="rotation (e3)" ;; *) form="companion (2.4) (e3c)" ;; esac
+        if [ -f "$OUT/$e/FAILED" ] || [ ! -f "$m" ]; then
+            echo "| $form | not run: $(cat "$OUT/$e/FAILED" 2>/dev/null | tr '|' '/') | | | | | | | | |"
+            continue
+        fi
+        if [ -f "$OUT/$e/sim/metrics.yaml" ]; then
+            mr=$(pct "$(val "$OUT/$e/sim/metrics.yaml" measurement_ratio)")
+        else
+            mr="not simulated (codegen refuses the companion form)"
+        fi
+        echo "| $form | $(g3 "$(mval "$m" data.lq.residual)") |" \
+             "$(awk -v x="$(mval "$m" data.lq.digits)" 'BEGIN { printf "%.1f", x }') |" \
+             "$(g3 "$(mval "$m" data.lq.cond_P)") | $(g3 "$(mval "$m" data.lq.cond)") |" \
+             "$(f6 "$(mval "$m" data.lq.spectral_radius)") |" \
+             "$(f6 "$(mval "$m" data.closed_loop.spectral_radius)") |" \
+             "$(f6 "$(mval "$m" data.truth.spectral_radius)") ($(awk -v x="$(mval "$m" data.truth.worst_pole_freq_hz)" 'BEGIN { printf "%.1f", x }') Hz) |" \
+             "$(g3 "$(mval "$m" data.closed_loop.attenuation_max_ratio)") | $mr |"
+    done
+    echo
+    for e in e3 e3c; do
+        m="$OUT/$e/design/manifest.yaml"
+        [ -f "$m" ] || continue
+        if [ "$(mval "$m" data.truth.stable)" = "false" ]; then
+            echo "- $e: the $(mval "$m" data.internal_model) design SPILLS OVER on the truth model:"
+            echo "  closed-loop spectral radius $(mval "$m" data.truth.spectral_radius) >= 1"
+            echo "  ($(mval "$m" data.truth.unstable_poles) unstable pole(s), the worst at"
+            echo "  $(mval "$m" data.truth.worst_pole_freq_hz) Hz); design.truth_check would refuse it."
+        fi
+    done
+    if [ -f "$OUT/e3/design/manifest.yaml" ] && [ -f "$OUT/e3c/design/manifest.yaml" ]; then
+        m3="$OUT/e3/design/manifest.yaml"; m3c="$OUT/e3c/design/manifest.yaml"
+        echo "- Conditioning: the Riccati equation's condition estimate is"
+        echo "  $(g3 "$(mval "$m3" data.lq.cond)") with rotation blocks against $(g3 "$(mval "$m3c" data.lq.cond)") in companion"
+        echo "  coordinates, and the gain has about $(awk -v x="$(mval "$m3" data.lq.digits)" 'BEGIN { printf "%.1f", x }') against"
+        echo "  $(awk -v x="$(mval "$m3c" data.lq.digits)" 'BEGIN { printf "%.1f", x }') correct digits (cond(P), the eigenvalue ratio of P,"
+        echo "  depends on the units of the modal states and says less)."
+        echo "- The same weights Q = I mean different controllers in the two coordinate"
+        echo "  systems: in companion coordinates the internal-model states are large"
+        echo "  combinations of y's history, so Q = I weights them far more heavily"
+        echo "  (a higher-gain controller, which is what spills over).  This is why"
+        echo "  the rotation form is the default and the only one codegen accepts."
     fi
     PART="$OUT/base/reduce/participation.yaml"
     if [ -f "$PART" ]; then
