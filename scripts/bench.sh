@@ -23,21 +23,31 @@ if [ -z "$py" ] || ! "$py" -c 'import numpy, scipy' 2>/dev/null; then
   echo "bench: python3 with numpy and scipy is needed for the peers (scripts/install-deps.sh --all)" >&2
   exit 2
 fi
-# fe: assembly rate and memory up to 1e6 DOF (bench/fe/results.md); CalculiX peer
-if [ "$quick" = 1 ]; then step fe "$BUILD/bin/bench_fe" 200000; else step fe "$BUILD/bin/bench_fe" 1500000; fi
+# fe: assembly rate (CPU and wall) and memory of structured cones and of
+# the gmsh-meshed funnel up to >= 1e6 DOF; the tables replace the part of
+# bench/fe/results.md between its bench_fe markers; CalculiX peer
+if [ "$quick" = 1 ]; then fe_args="200000 --funnel . 100000"; else fe_args="1500000 --funnel . 1000000"; fi
+fe_tab=bench/results/fe-$(date +%Y%m%d-%H%M%S).md
+# shellcheck disable=SC2086
+step fe sh -c "\"$BUILD/bin/bench_fe\" $fe_args > $fe_tab"
+cat "$fe_tab" >>"$log"
+if grep -q '^|' "$fe_tab" && grep -q '<!-- bench_fe: begin' bench/fe/results.md; then
+  awk -v tab="$fe_tab" -v when="$(date -u '+%Y-%m-%d %H:%M UTC'), load average $(cut -d' ' -f1-3 /proc/loadavg), \`scripts/bench.sh\` with \`bench_fe $fe_args\`" '
+    /<!-- bench_fe: begin/ { print; print ""; print "Measured " when ":"; print "";
+                             while ((getline l < tab) > 0) print l; skip = 1; next }
+    /<!-- bench_fe: end/   { skip = 0 }
+    !skip' bench/fe/results.md >bench/fe/results.md.new && mv bench/fe/results.md.new bench/fe/results.md
+fi
 if command -v ccx >/dev/null; then PIEZOSHELL=$BUILD/bin/piezoshell step fe-calculix bench/fe/ccx_funnel.sh; fi
 # reduce: our Lanczos vs scipy eigsh on the same K, M
 if [ "$quick" = 1 ]; then step reduce "$py" bench/reduce/bench.py --build "$BUILD" --dof 20000 --k 20
 else step reduce "$py" bench/reduce/bench.py --build "$BUILD" --dof 100000 --k 20 50; fi
 # design: DARE vs scipy solve_discrete_are
 step design "$py" bench/design/run.py "$BUILD"
-# codegen: instructions per step on Cortex-M4F/M3 under qemu, host callgrind
-if [ -d out/funnel/codegen ]; then
-  ctrl=$(ls -d out/funnel/codegen/*/ | head -n 1)
-  step codegen-m4f bench/codegen/count.sh "$ctrl" m4f
-  step codegen-m3 bench/codegen/count.sh "$ctrl" m3
-  command -v valgrind >/dev/null && step codegen-host bench/codegen/count_host.sh "$ctrl"
-fi
+# codegen: instructions per step of the funnel's order-8 and order-12
+# controllers on Cortex-M4F/M3 under qemu, host callgrind, against the
+# hand-counted floor; flash/RAM (bench/codegen/results.md)
+step codegen bench/codegen/run.sh "$BUILD"
 # sim: a simulated minute of the order-12 controller with the 20-mode plant
 step sim "$BUILD/bin/bench_sim" .
 echo "bench: log in $log" | tee -a "$log"
