@@ -866,6 +866,111 @@ done:
     return st;
 }
 
+/* The gain change of one Newton step, ||K(P + X) - K(P)||_F / ||K||_F,
+ * with X - Acl' X Acl = Res(P), Acl = A - B K: an a-posteriori estimate of
+ * the error of K (first order in the error of P) that, unlike the
+ * norm-wise bound ||Omega^-1|| ||Res||, follows the actual residual.  X is
+ * computed in the eigenbasis of Acl (dgeev): Acl = V L V^-1 gives
+ * X = V^-T Y V^-1, Y_ij = (V' Res V)_ij / (1 - l_i l_j), O(n^3) in a few
+ * complex products -- several times cheaper than the SDA cross-check at
+ * n = 200.  *est = -1 (not available) when V is too ill-conditioned
+ * (rcond < 1e-10, e.g. the companion designs) or the eigenproblem fails;
+ * the caller then keeps the bound. */
+static int newton_gain_estimate(pz_ctx *c, const pz_mat *A, const pz_mat *B,
+                                const pz_mat *Q, const pz_mat *R,
+                                const pz_mat *P, const pz_mat *K, double *est)
+{
+    int n = A->n, st = PZ_OK, i, j;
+    size_t nn = (size_t)n * (size_t)n;
+    double *a = NULL, *wr = NULL, *wi = NULL, *vr = NULL, rel, vn, rc = 0.0;
+    double complex *V = NULL, *W = NULL, *T = NULL, *M = NULL, *lam = NULL;
+    double complex one = 1.0, zero = 0.0;
+    lapack_int *ipiv = NULL, info;
+    pz_mat *Res = NULL, *P1 = NULL, *K1 = NULL, *D = NULL;
+    *est = -1.0;
+    a = (double *)pz_malloc(c, 3 * nn + 2 * (size_t)n + 1, sizeof(double));
+    V = (double complex *)pz_malloc(c, 4 * nn + (size_t)n + 1,
+                                    sizeof(double complex));
+    ipiv = (lapack_int *)pz_malloc(c, (size_t)n + 1, sizeof(lapack_int));
+    if (a == NULL || V == NULL || ipiv == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    vr = a + nn;
+    wr = vr + nn;
+    wi = wr + n;
+    W = V + nn;
+    T = W + nn;
+    M = T + nn;
+    lam = M + nn;
+    /* Acl = A - B K */
+    memcpy(a, A->x, nn * sizeof(double));
+    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, n, B->n, -1.0,
+                B->x, n, K->x, K->m, 1.0, a, n);
+    info = LAPACKE_dgeev(LAPACK_COL_MAJOR, 'N', 'V', n, a, n, wr, wi, NULL, 1,
+                         vr, n);
+    if (info != 0) goto done;
+    for (j = 0; j < n; j++) {
+        if (wi[j] == 0.0 || j == n - 1) {
+            lam[j] = wr[j];
+            for (i = 0; i < n; i++) V[i + (size_t)j * n] = vr[i + (size_t)j * n];
+        } else {
+            lam[j] = wr[j] + wi[j] * _Complex_I;
+            lam[j + 1] = wr[j] - wi[j] * _Complex_I;
+            for (i = 0; i < n; i++) {
+                double re = vr[i + (size_t)j * n], im = vr[i + (size_t)(j + 1) * n];
+                V[i + (size_t)j * n] = re + im * _Complex_I;
+                V[i + (size_t)(j + 1) * n] = re - im * _Complex_I;
+            }
+            j++;
+        }
+    }
+    /* W = V^-1, with its condition checked */
+    memcpy(W, V, nn * sizeof(double complex));
+    vn = LAPACKE_zlange(LAPACK_COL_MAJOR, '1', n, n, W, n);
+    info = LAPACKE_zgetrf(LAPACK_COL_MAJOR, n, n, W, n, ipiv);
+    if (info != 0) goto done;
+    info = LAPACKE_zgecon(LAPACK_COL_MAJOR, '1', n, W, n, vn, &rc);
+    if (info != 0 || !(rc >= 1e-10)) goto done;
+    info = LAPACKE_zgetri(LAPACK_COL_MAJOR, n, W, n, ipiv);
+    if (info != 0) goto done;
+    /* M = V^T Res V */
+    if ((st = residual_mat(c, A, B, Q, R, P, &rel, &Res)) != PZ_OK) goto done;
+    for (i = 0; i < (int)nn; i++) M[i] = Res->x[i];
+    cblas_zgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, n, n, &one, M,
+                n, V, n, &zero, T, n);
+    cblas_zgemm(CblasColMajor, CblasTrans, CblasNoTrans, n, n, n, &one, V, n,
+                T, n, &zero, M, n);
+    /* Y_ij = M_ij / (1 - l_i l_j) */
+    for (j = 0; j < n; j++)
+        for (i = 0; i < n; i++) {
+            double complex den = 1.0 - lam[i] * lam[j];
+            if (!(cabs(den) > 0.0)) goto done;
+            M[i + (size_t)j * n] /= den;
+        }
+    /* X = W^T Y W */
+    cblas_zgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, n, n, &one, M,
+                n, W, n, &zero, T, n);
+    cblas_zgemm(CblasColMajor, CblasTrans, CblasNoTrans, n, n, n, &one, W, n,
+                T, n, &zero, M, n);
+    if ((st = pz_mat_dup(c, P, &P1)) != PZ_OK) goto done;
+    for (i = 0; i < (int)nn; i++) P1->x[i] += creal(M[i]);
+    dsn_symmetrize(P1);
+    if ((st = dsn_dare_gain(c, A, B, R, P1, &K1)) != PZ_OK) {
+        if (st == PZ_ERR_NUMERIC) { pz_ctx_clear(c); st = PZ_OK; }
+        goto done;
+    }
+    if ((st = dsn_mat_add(c, K1, -1.0, K, &D)) != PZ_OK) goto done;
+    *est = pz_mat_norm_fro(D) / pz_mat_norm_fro(K);
+    if (!isfinite(*est)) *est = -1.0;
+done:
+    pz_free(c, a);
+    pz_free(c, V);
+    pz_free(c, ipiv);
+    pz_mat_free(c, &Res);
+    pz_mat_free(c, &P1);
+    pz_mat_free(c, &K1);
+    pz_mat_free(c, &D);
+    return st;
+}
+
 /* run one solver into x (solution and checks); PZ_OK unless memory or an
  * internal error (a solver failure is x->ok = 0 with x->why) */
 static int run_solver(pz_ctx *c, const pz_mat *A, const pz_mat *B,
@@ -937,6 +1042,18 @@ int dsn_dare_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B,
             && (st = dare_cond(c, A, B, Q, R, pref->P, pref->K, &pcond, &psep,
                                &perr)) != PZ_OK)
             goto done;
+        /* when the norm-wise bound cannot certify warn_digits, the gain
+         * change of one Newton step is the sharper estimate */
+        if (pref->ok && o.crosscheck == 1 && perr > pow(10.0, -o.warn_digits)) {
+            double ng;
+            if ((st = newton_gain_estimate(c, A, B, Q, R, pref->P, pref->K,
+                                           &ng)) != PZ_OK)
+                goto done;
+            if (ng >= 0.0) {
+                perr = ng > DBL_EPSILON ? ng : DBL_EPSILON;
+                inf.newton_estimate = 1;
+            }
+        }
         need_alt = o.crosscheck >= 2 || !pref->ok
                    || (o.crosscheck == 1
                        && (perr > pow(10.0, -o.warn_digits)
@@ -976,6 +1093,7 @@ int dsn_dare_solve(pz_ctx *c, const pz_mat *A, const pz_mat *B,
             if (take_alt) {
                 best = alt; other = pref;
                 inf.fallback = pref->ok ? 2 : 1;
+                inf.newton_estimate = 0;   /* recomputed for alt below */
             } else if (pref->ok) {
                 best = pref; other = alt;
                 inf.cond = pcond;

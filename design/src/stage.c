@@ -455,6 +455,9 @@ static int dare_node(pz_ctx *c, pz_ynode *map, const char *prefix,
     snprintf(k, sizeof(k), "%s.solver", prefix);
     st = pz_ymap_set_str(c, map, k, i->method == DSN_DARE_QZ ? "qz" : "sda");
     if (st != PZ_OK) return st;
+    snprintf(k, sizeof(k), "%s.newton_estimate", prefix);
+    if ((st = pz_ymap_set_int(c, map, k, i->newton_estimate)) != PZ_OK)
+        return st;
     snprintf(k, sizeof(k), "%s.newton_steps", prefix);
     if ((st = pz_ymap_set_int(c, map, k, i->newton_steps)) != PZ_OK)
         return st;

@@ -13,6 +13,7 @@
 
 #include "core/dense.h"
 #include "design/dare.h"
+#include "design/expm.h"
 #include "dsn_testutil.h"
 
 typedef struct oset {
@@ -138,6 +139,71 @@ static void test_auto_crosscheck(void **state)
         pz_mat_free(c, &K);
         oset_free(c, &o);
     }
+}
+
+/* the Newton gain-change estimate where the norm-wise bound is too
+ * pessimistic: a lightly damped modal model sampled at 100 kHz (6 modes
+ * 5-400 Hz log-spaced, zeta 1 %, 2 inputs, Q = diag(w^2, 1), R = 1e-4 I:
+ * the bench's modal family, bench/design/run.py), asking for 10 digits so
+ * that the norm-wise bound (3.9e-10 here; 5.6e-8 at n = 200 in the bench)
+ * cannot certify them.  The estimate (the gain change of one Newton step)
+ * must agree with an independent measure of the error, the QZ/SDA gain
+ * difference of the forced cross-check, to a factor 100 (or both be below
+ * 1e-12). */
+static void test_newton_estimate(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    const int r = 6, n = 12, m = 2;
+    pz_mat *Ac = NULL, *Bc = NULL, *E = NULL, *A = NULL, *B = NULL,
+           *Ed = NULL, *Q = NULL, *R = NULL, *P = NULL, *K = NULL,
+           *P2 = NULL, *K2 = NULL;
+    dsn_dare_opts opt;
+    dsn_dare_info info, info2;
+    int i, k;
+    assert_int_equal(pz_mat_new(c, n, n, &Ac), PZ_OK);
+    assert_int_equal(pz_mat_new(c, n, m, &Bc), PZ_OK);
+    assert_int_equal(pz_mat_new(c, n, 1, &E), PZ_OK);
+    assert_int_equal(pz_mat_new(c, n, n, &Q), PZ_OK);
+    assert_int_equal(pz_mat_eye(c, m, &R), PZ_OK);
+    pz_mat_scale(R, 1e-4);
+    for (i = 0; i < r; i++) {
+        double f = 5.0 * pow(80.0, (double)i / (r - 1)), w = 2.0 * PI * f;
+        PZ_AT(Ac, i, r + i) = 1.0;
+        PZ_AT(Ac, r + i, i) = -w * w;
+        PZ_AT(Ac, r + i, r + i) = -2.0 * 0.01 * w;
+        for (k = 0; k < m; k++)
+            PZ_AT(Bc, r + i, k) = 0.03 * sin(1.0 + i + 3.0 * k);
+        PZ_AT(Q, i, i) = w * w;
+        PZ_AT(Q, r + i, r + i) = 1.0;
+    }
+    assert_int_equal(dsn_zoh(c, Ac, Bc, E, 1e-5, &A, &B, &Ed), PZ_OK);
+    dsn_dare_opts_init(&opt);
+    opt.warn_digits = 10.0;
+    assert_true(dsn_dare_solve(c, A, B, Q, R, &opt, &P, &K, &info) >= 0);
+    pz_ctx_clear(c);
+    dsn_dare_opts_init(&opt);
+    opt.crosscheck = 2;
+    assert_true(dsn_dare_solve(c, A, B, Q, R, &opt, &P2, &K2, &info2) >= 0);
+    pz_ctx_clear(c);
+    print_message("modal 100 kHz: estimate %.3g (newton %d, SDA %s, digits "
+                  "%.1f); forced cross-check: QZ/SDA gain difference %.3g, "
+                  "bound %.3g\n", info.error_estimate, info.newton_estimate,
+                  info.sda_residual >= 0.0 ? "ran" : "not run", info.digits,
+                  info2.crosscheck_diff, info2.error_estimate);
+    assert_int_equal(info.newton_estimate, 1);
+    assert_true(info2.error_estimate > 1e-10);  /* the bound: < 10 digits */
+    assert_true(info2.crosscheck_diff >= 0.0);
+    assert_true((info.error_estimate <= 100.0 * info2.crosscheck_diff
+                 && info2.crosscheck_diff <= 100.0 * info.error_estimate)
+                || (info.error_estimate < 1e-12
+                    && info2.crosscheck_diff < 1e-12));
+    /* SDA ran only if the estimate, too, leaves fewer than 10 digits */
+    assert_true((info.sda_residual < 0.0) == (info.error_estimate <= 1e-10));
+    assert_true(dt_reldiff(K, K2) <= 1e-8);
+    pz_mat_free(c, &Ac); pz_mat_free(c, &Bc); pz_mat_free(c, &E);
+    pz_mat_free(c, &A); pz_mat_free(c, &B); pz_mat_free(c, &Ed);
+    pz_mat_free(c, &Q); pz_mat_free(c, &R); pz_mat_free(c, &P);
+    pz_mat_free(c, &K); pz_mat_free(c, &P2); pz_mat_free(c, &K2);
 }
 
 static void test_modal_set(void **state)
@@ -307,6 +373,9 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_random_sets, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_auto_crosscheck,
+                                        pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_newton_estimate,
                                         pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_modal_set, pz_test_ctx_setup,

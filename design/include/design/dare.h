@@ -67,10 +67,15 @@ typedef struct dsn_dare_info {
     double cond;            /* relative condition estimate of the DARE      */
     double sep_inv;         /* ||Omega^-1||_2 of X -> X - Acl' X Acl       */
     double spectral_radius; /* max |eig(A - B K)|                           */
-    double error_estimate;  /* a-posteriori relative error estimate of P:
-                               ||Omega^-1|| ||Res|| / ||P|| (the size of one
-                               Newton step), at least cond eps; in the
-                               scaling of the condition estimate          */
+    double error_estimate;  /* a-posteriori relative error estimate:
+                               the norm-wise bound ||Omega^-1|| ||Res|| /
+                               ||P|| (at least cond eps; in the scaling of
+                               the condition estimate), or, when that
+                               bound leaves fewer than warn_digits digits,
+                               the relative gain change of one Newton step
+                               computed in the eigenbasis of A - BK
+                               (newton_estimate = 1)                      */
+    int newton_estimate;    /* 1: error_estimate is the Newton gain change */
     double digits;          /* estimated correct significant digits of K:
                                -log10 max(QZ/SDA gain difference, residual)
                                when the other solver ran; -log10 max(
