@@ -640,6 +640,95 @@ static void emit_fixed_bodies(sbuf *ob, sbuf *ub, const cg_impl *im,
     }
 }
 
+/* ---- unrolled float/double step ---------------------------------------- */
+
+/* A table entry is emitted when it is nonzero in the variant's type. */
+static int real_nz(const cg_impl *im, double v)
+{
+    return im->numeric == CG_NUM_FLOAT ? (float)v != 0.0f : v != 0.0;
+}
+
+/* "TB-><tab>[row][j] * <src>" for the nonzero entries (same order as the
+ * emulation: states, then y, then du); returns the number of terms. */
+static int emit_rterms(sbuf *b, const cg_impl *im, const char *tab, int row,
+                       const double *v, const double *v2, int n,
+                       const char *srcfmt, int j0, int *first)
+{
+    int j, k = 0;
+    for (j = 0; j < n; j++) {
+        if (!real_nz(im, v[j]) && !(v2 && real_nz(im, v2[j])))
+            continue;
+        sb_printf(b, "%s%s[%d][%d] * ", *first ? "" : "\n            + ",
+                  tab, row, j);
+        sb_printf(b, srcfmt, j0 + j);
+        *first = 0;
+        k++;
+    }
+    return k;
+}
+
+/* The sum of row i: the block's states from x0 (n of them, or only the
+ * other state of a resonator), y through bt, du. */
+static void emit_rrow(sbuf *b, const cg_impl *im, int i, int i0, int n)
+{
+    int first = 1, ny = im->ny, nu = im->nu;
+    emit_rterms(b, im, "TB->a", i, im->a + (size_t)i * im->amax, NULL, n,
+                "x[%d]", i0, &first);
+    emit_rterms(b, im, "bt", i, im->b + (size_t)i * ny, im->bs + (size_t)i * ny,
+                ny, "y[%d]", 0, &first);
+    emit_rterms(b, im, "TB->g", i, im->g + (size_t)i * nu, NULL, nu, "du[%d]",
+                0, &first);
+    if (first)
+        sb_printf(b, "0");
+}
+
+static void emit_real_bodies(sbuf *ob, sbuf *ub, const cg_impl *im,
+                             const char *up, const char *realt)
+{
+    int m, k, r2, nz = im->nz, ny = im->ny;
+    for (m = 0; m < im->nu; m++) {
+        int first = 1;
+        sb_printf(ob, "    v = ");
+        emit_rterms(ob, im, "TB->c", m, im->cm + (size_t)m * nz, NULL, nz,
+                    "x[%d]", 0, &first);
+        emit_rterms(ob, im, "TB->d", m, im->dm + (size_t)m * ny, NULL, ny,
+                    "y[%d]", 0, &first);
+        sb_printf(ob, "%s;\n    s->ulin[%d] = v;\n"
+                  "    u[%d] = sat_(v, TB->ulim, &s->status,\n"
+                  "                %s_ST_SAT_U | %s_ST_SAT_U_ANY);\n",
+                  first ? "0" : "", m, m, up, up);
+    }
+    for (k = 0; k < im->nblk; k++) {
+        int i = im->bstart[k], sz = im->bstart[k + 1] - i;
+        if (im->bkind[k] == CG_BLK_RESONATOR) {
+            sb_printf(ub, "    /* block %d: resonator (magic circle), states "
+                      "%d, %d */\n", k + 1, i, i + 1);
+            /* row 1: a[i] = [0, e] on the old x2; row 2: a[i + 1] = [-e, 0]
+             * on the new x1 */
+            sb_printf(ub, "    x[%d] = sat_(x[%d] + (", i, i);
+            emit_rrow(ub, im, i, i, 2);
+            sb_printf(ub, "),\n                 (%s)1, &s->status, "
+                      "%s_ST_SAT_X);\n", realt, up);
+            sb_printf(ub, "    x[%d] = sat_(x[%d] + (", i + 1, i + 1);
+            emit_rrow(ub, im, i + 1, i, 2);
+            sb_printf(ub, "),\n                 (%s)1, &s->status, "
+                      "%s_ST_SAT_X);\n", realt, up);
+        } else {
+            sb_printf(ub, "    /* block %d: %s, states %d..%d */\n", k + 1,
+                      kind_name(im->bkind[k]), i, i + sz - 1);
+            for (r2 = 0; r2 < sz; r2++) {
+                sb_printf(ub, "    d[%d] = ", r2);
+                emit_rrow(ub, im, i + r2, i, sz);
+                sb_printf(ub, ";\n");
+            }
+            for (r2 = 0; r2 < sz; r2++)
+                sb_printf(ub, "    x[%d] = sat_(x[%d] + d[%d], (%s)1, "
+                          "&s->status,\n                 %s_ST_SAT_X);\n",
+                          i + r2, i + r2, r2, realt, up);
+        }
+    }
+}
+
 int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
             const cg_scale *s, const cg_plant *p, const cg_hw *hw,
             const cg_emit_info *info, const char *dir)
@@ -863,11 +952,14 @@ int cg_emit(pz_ctx *c, const cg_impl *im, const cg_real *r,
         st = kv_take(c, &t, "REALIZATION", &doc);
     SET("VECSRC", "%s", p ? "a closed loop with the plant model"
                            : "open-loop inputs (no plant given)");
-    if (!st && fixed) {
+    if (!st) {
         sbuf ob, ub;
         sb_init(&ob, c);
         sb_init(&ub, c);
-        emit_fixed_bodies(&ob, &ub, im, up, sigt, sigt, coeft);
+        if (fixed)
+            emit_fixed_bodies(&ob, &ub, im, up, sigt, sigt, coeft);
+        else
+            emit_real_bodies(&ob, &ub, im, up, realt);
         st = kv_take(c, &t, "OUTPUT_BODY", &ob);
         if (!st)
             st = kv_take(c, &t, "UPDATE_BODY", &ub);
