@@ -14,10 +14,12 @@
  *   process is the simulator's plant); (b) after it the RMS over [2, 3) s
  *   at the feedback sensor and at each measurement point agree within 15 %
  *   of the lock-step value plus 1 % of the uncontrolled RMS (the stated
- *   tolerance: the command reaches the plant one or two 50 us sub-steps
+ *   tolerance: the command reaches the plant two to four 50 us sub-steps
  *   after the sample, against none in lock step, and a loaded machine
- *   loses a few samples; measured agreement in docs/sim.md); (c) the
- *   tones are attenuated in both (below 10 % at the feedback sensor).
+ *   loses samples; measured 0.0-9.2 %, docs/sim.md), judged on a clean
+ *   run (see clean(); up to 3 runs); (c) the tones are attenuated in both
+ *   (below 10 % at the feedback sensor).  Pause mode (rt_hil.h): the
+ *   simulated time stands still while either process is frozen.
  * faults: the plant process withholds 2 single samples and a burst of 15
  *   (more than max_dropped = 10 in a row: a drop-out), and sends three
  *   late (3 ms: after the next two ticks; 0.7 ms: after the read gave up;
@@ -202,15 +204,14 @@ static double peak(const double *v, int ncol, int j, long k0, long k1)
     return p;
 }
 
-/* A run the machine let through: no drop-out, at most 50 lost samples and
- * no controller wake more than 10 periods late (the shared 2-core virtual
- * machine freezes either process for ~100 ms now and then; pause mode
- * absorbs a frozen plant, the loop's catch-up keeps a frozen controller's
- * time, but the plant meanwhile holds its last command, as a rig would:
- * the response then differs from the lock-step one, physically). */
+/* A run the machine let through: no drop-out (the safe state restarts the
+ * controller: a different run) and at most 5 % of the samples lost (the
+ * shared 2-core virtual machine freezes either process for ~100 ms now
+ * and then; pause mode stops the simulated time meanwhile, and the loop
+ * steps the controller through the ticks it missed). */
 static int clean(const rt_hil_result *r, const rt_loop *L)
 {
-    return L->dropout_count == 0 && r->lost <= 50 && r->ctrl.missed_max <= 10;
+    return L->dropout_count == 0 && r->lost <= r->n / 20;
 }
 
 static void test_nominal(void **state)

@@ -62,6 +62,7 @@ typedef struct rt_hil_shm {
     int64_t shift;              /* pause mode: periods the time base moved
                                    (atomic: the plant writes, the
                                    controller reads)                        */
+    int64_t ctrl_ns;            /* the controller's latest wake (ns, atomic) */
     int64_t seen_ns;            /* the plant's latest wake (CLOCK_MONOTONIC
                                    ns, atomic)                              */
     int done;
@@ -266,6 +267,37 @@ static void rt_hil_plant(int fd, const rt_hil_cfg *cfg, rt_plant *p,
         }
         __atomic_store_n(&sh->seen_ns, (int64_t)(wake * 1e9),
                          __ATOMIC_RELEASE);
+        if (cfg->pause && k > 0) {
+            /* pause mode: a controller that has not woken for 2 T is
+             * frozen: the time stands still until it wakes (at most 1 s) */
+            double now = rt_mono(), give_up = now + 1.0;
+            if (now - (double)__atomic_load_n(&sh->ctrl_ns, __ATOMIC_ACQUIRE)
+                      * 1e-9 > 2.0 * T) {
+                long lag;
+                while (now - (double)__atomic_load_n(&sh->ctrl_ns,
+                                                     __ATOMIC_ACQUIRE) * 1e-9
+                       > 2.0 * T && now < give_up) {
+                    usleep(50);
+                    now = rt_mono();
+                    /* alive meanwhile (a waiting read must not take the
+                     * plant for frozen) */
+                    __atomic_store_n(&sh->seen_ns, (int64_t)(now * 1e9),
+                                     __ATOMIC_RELEASE);
+                }
+                d = tb + (double)k * T;       /* after a first move */
+                lag = (long)floor((now - d) / T);
+                if (lag > 0) {
+                    tb += (double)lag * T;
+                    sh->pauses++;
+                    __atomic_store_n(&sh->shift, __atomic_load_n(&sh->shift,
+                                     __ATOMIC_RELAXED) + lag,
+                                     __ATOMIC_RELEASE);
+                }
+                wake = now;
+                __atomic_store_n(&sh->seen_ns, (int64_t)(now * 1e9),
+                                 __ATOMIC_RELEASE);
+            }
+        }
         /* the latest tick whose time has come: a wake a period or more
          * late advances through the ticks it slept over, unsent */
         kk = (long)floor((wake - tb) / T);
@@ -413,6 +445,10 @@ static int rt_hil_read(void *user, double *y)
             until = hh->t00 + (double)__atomic_load_n(&hh->sh->shift,
                                                         __ATOMIC_ACQUIRE)
                     * cfg->T + (double)hh->idx * cfg->T + cfg->read_wait;
+            /* alive meanwhile (the plant must not take a waiting read
+             * for a frozen controller) */
+            __atomic_store_n(&hh->sh->ctrl_ns, (int64_t)(now * 1e9),
+                             __ATOMIC_RELEASE);
             if (now >= until && now - seen > 1.5 * cfg->T && now < give_up) {
                 usleep(50);
                 continue;
@@ -620,6 +656,8 @@ int rt_hil_run(pz_ctx *c, const rt_hil_cfg *cfg, rt_plant *p,
     }
 
     t0 = rt_mono() + cfg->start_delay;
+    sh->ctrl_ns = (int64_t)(t0 * 1e9);
+    sh->seen_ns = (int64_t)(t0 * 1e9);
     hh.t0 = t0;
     hh.t00 = t0;
     pid = fork();
@@ -648,6 +686,8 @@ int rt_hil_run(pz_ctx *c, const rt_hil_cfg *cfg, rt_plant *p,
             goto done;
         }
         wake = rt_mono();
+        __atomic_store_n(&sh->ctrl_ns, (int64_t)(wake * 1e9),
+                         __ATOMIC_RELEASE);
         if (cfg->pause && wake - d >= cfg->T) {
             /* pause mode, a late wake: was the machine frozen (the plant
              * too: it moves the time base when it wakes) or only this

@@ -47,9 +47,15 @@
  * wake as late waits (up to 5 T) for the plant's next wake and takes the
  * moved base, so that when both were frozen neither loses a tick; a read
  * that finds the plant frozen (no plant wake for 1.5 T) waits for the
- * sample on the moved base (up to 1 s) instead of giving up.  When only
- * the controller was late it is an overrun as above.  The default (0) is
- * the physical mode: the plant's time runs on.
+ * sample on the moved base (up to 1 s) instead of giving up.  A plant
+ * that finds the controller frozen (no controller wake for 2 T) waits for
+ * it (up to 1 s) and moves the base by the periods it waited, so that the
+ * plant does not run on with a held command while the controller is
+ * frozen; the controller then misses about one tick (stepped through by
+ * the loop).  So in pause mode the simulated time runs only while both
+ * processes run: a stand-in for a rig on a host that freezes, not a
+ * model of a rig.  The default (0) is the physical mode: the plant's time
+ * runs on whatever the controller does.
  *
  * Both clocks keep a wake-latency histogram (10 us bins), the longest
  * tick and the overrun counts.  The plant process writes its statistics
