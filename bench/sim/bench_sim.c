@@ -19,6 +19,13 @@
  * separate process) and prints the wake-latency histogram, overruns and
  * lost samples.  With PZ_RT_PRIO=N in the environment the process first
  * asks for SCHED_FIFO priority N and locked memory (rt_linux_realtime).
+ *
+ *        bench_sim --hil SECONDS [SOURCE_DIR]
+ * runs hardware in the loop (rt_hil.h: the plant process on its own clock
+ * over UDP on 127.0.0.1, three sines f1-f3 at 1 N, the fixed 32/32 build
+ * with 20 sub-steps per period, control on at 1 s) and prints both
+ * clocks' histograms, the sample and command counts and the feedback RMS
+ * before and over the last second.  PZ_HIL_PAUSE=1: pause mode.
  */
 #define _GNU_SOURCE
 #include <stdio.h>
@@ -33,6 +40,7 @@
 #include "runtime/rt_gen.h"
 #include "runtime/rt_plant.h"
 #include "runtime/rt_sim.h"
+#include "rt_hil.h"
 #include "rt_linux.h"
 
 #ifndef PZ_SOURCE_DIR_DEFAULT
@@ -164,6 +172,99 @@ static int run_rt(const char *src, double seconds)
     return 0;
 }
 
+static void print_hist(const char *who, const rt_rt_stats *st)
+{
+    int b;
+    printf("  %s clock: %ld ticks, wake latency mean %.1f us, max %.1f us; "
+           "longest tick %.1f us; overruns %ld (deadlines missed %ld, at "
+           "most %ld in one)\n", who, st->ticks, st->mean_us, st->max_us,
+           st->work_max_us, st->overruns, st->missed, st->missed_max);
+    for (b = 0; b < RT_HIST_BINS; b++)
+        if (st->hist[b] > 0)
+            printf("    %s%4.0f us: %ld\n", b == RT_HIST_BINS - 1 ? ">=" : "  ",
+                   b * st->bin_us, st->hist[b]);
+}
+
+static int run_hil(const char *src, double seconds)
+{
+    static const double F[3] = {9.573, 23.333, 31.439};
+    char truth[4096], tmpl[] = "/tmp/bench-hil-XXXXXX", dir[4200];
+    pz_ctx c;
+    rt_model *m = NULL;
+    rt_plant *p = NULL;
+    rt_gen *g = NULL;
+    rt_excitation exc[3];
+    rt_hil_cfg hc;
+    rt_hil_result r;
+    rt_loop_cfg lc;
+    rt_loop L;
+    rt_ctrl ops;
+    double lo, hi;
+    long n = (long)(seconds * 1000.0);
+    int i;
+    pz_ctx_init(&c);
+    if (n < 2000) n = 2000;
+    snprintf(truth, sizeof truth, "%s/tests/data/synthetic/reduce/truth", src);
+    if (rt_model_load(&c, truth, &m) != PZ_OK
+        || rt_plant_new(&c, m, 1e-3, 20, &p) != PZ_OK || mkdtemp(tmpl) == NULL
+        || emit(&c, src, CG_NUM_FIXED, 32, 32, tmpl) != PZ_OK) {
+        fprintf(stderr, "bench_sim: %s\n", c.msg);
+        return 1;
+    }
+    snprintf(dir, sizeof dir, "%s/ctrl", tmpl);
+    if (rt_gen_load(&c, dir, "ctrl", 20.0, &g) != PZ_OK) {
+        fprintf(stderr, "bench_sim: %s\n", c.msg);
+        return 1;
+    }
+    rt_gen_ops(g, &ops);
+    memset(exc, 0, sizeof exc);
+    for (i = 0; i < 3; i++) {
+        exc[i].kind = RT_EX_SINE;
+        exc[i].f = F[i];
+        exc[i].amplitude = 1.0;
+    }
+    rt_hil_cfg_default(&hc);
+    hc.n = n;
+    hc.on_tick = 1000;
+    hc.sensor[0] = 1;                       /* S2L */
+    hc.actuator[0] = 4;                     /* A2R */
+    hc.pause = getenv("PZ_HIL_PAUSE") != NULL && atoi(getenv("PZ_HIL_PAUSE"));
+    rt_loop_cfg_default(&lc, 1, 1);
+    rt_chain_adc_rails(&hc.chain, &lc.y_min[0], &lc.y_max[0]);
+    rt_chain_u_limits(&hc.chain, &lo, &hi);
+    lc.u_min[0] = lo;
+    lc.u_max[0] = hi;
+    lc.max_dropped = 10;
+    lc.max_missed = 0;
+    if (rt_hil_run(&c, &hc, p, exc, 3, &lc, &ops, &L, &r) != PZ_OK) {
+        fprintf(stderr, "bench_sim: %s\n", c.msg);
+        return 1;
+    }
+    printf("bench_sim --hil: %ld plant ticks at 1 kHz in %.3f s (%s mode; "
+           "fixed 32/32 generated code; plant process on its own clock, UDP "
+           "127.0.0.1)\n", n, r.ctrl.wall_s, hc.pause ? "pause" : "physical");
+    print_hist("controller", &r.ctrl);
+    print_hist("plant", &r.plant);
+    printf("  samples sent %ld, withheld %ld (plant overslept); commands %ld, "
+           "arrival after the sample's tick mean %.0f us, max %.0f us; "
+           "pauses %ld\n", r.sent, r.withheld, r.commands,
+           r.cmd_delay_mean_us, r.cmd_delay_max_us, r.pauses);
+    printf("  loop: lost reads %ld, stale samples %ld, drop-outs %ld, safe "
+           "entries %ld, overruns %ld, flags %#x\n", r.lost, r.stale,
+           L.dropout_count, L.safe_entries, L.overrun_count, L.flags);
+    printf("  feedback S2L RMS: [0.5, 1) s %.4g V, last second %.4g V "
+           "(%.2f %%)\n", rt_log_rms(r.y, r.ny, 1, 500, 1000),
+           rt_log_rms(r.y, r.ny, 1, n - 1000, n),
+           100.0 * rt_log_rms(r.y, r.ny, 1, n - 1000, n)
+           / rt_log_rms(r.y, r.ny, 1, 500, 1000));
+    rt_hil_result_free(&c, &r);
+    rt_gen_free(&c, &g);
+    pz_rmtree(&c, tmpl);
+    rt_plant_free(&c, &p);
+    rt_model_free(&c, &m);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     static const struct { int numeric, cb, sb; const char *name; } V[] = {
@@ -177,6 +278,9 @@ int main(int argc, char **argv)
     rt_model *m = NULL;
     rt_plant *p = NULL;
     int k, rep, fail = 0;
+    if (argc > 2 && strcmp(argv[1], "--hil") == 0)
+        return run_hil(argc > 3 ? argv[3] : PZ_SOURCE_DIR_DEFAULT,
+                       atof(argv[2]));
     if (argc > 2 && strcmp(argv[1], "--rt") == 0)
         return run_rt(argc > 3 ? argv[3] : PZ_SOURCE_DIR_DEFAULT,
                       atof(argv[2]));

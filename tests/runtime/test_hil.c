@@ -30,6 +30,8 @@
  *   sensor stays bounded (peak after switch-on below the uncontrolled
  *   peak), and over the last second the tones are attenuated again
  *   (below 10 % of the uncontrolled RMS at the feedback sensor).
+ * physical: the default mode (the plant's time runs on), invariants only
+ *   (see test_physical).
  * A loaded machine adds lost samples and late wakes of its own: counts
  * are asserted as lower bounds and consistency (the loop's dropped reads
  * equal the HAL's lost reads), jitter is printed, not asserted. */
@@ -413,6 +415,54 @@ static void test_faults(void **state)
     rt_hil_result_free(c, &r);
 }
 
+/* The default, physical mode (the plant's time runs on whatever happens
+ * to the controller), 2 s with control on at 1 s, no injected fault:
+ * invariants any machine meets -- every plant tick is either sent or
+ * withheld because the plant itself overslept it (no pause, no catch-up
+ * of the plant's time beyond its missed ticks), the loop's dropped reads
+ * are the HAL's lost reads, the sensor stays bounded (a frozen controller
+ * leaves a held command: below twice the uncontrolled peak), and the
+ * tones are already reduced (RMS over [1.5, 2) s below 60 % of [0.5, 1)
+ * s).  Jitter printed. */
+static void test_physical(void **state)
+{
+    fix *f = (fix *)*state;
+    pz_ctx *c = f->c;
+    rt_excitation exc[3];
+    rt_hil_cfg hc;
+    rt_hil_result r;
+    rt_loop_cfg lc;
+    rt_loop L;
+    const long n = 2000, kon = 1000;
+    double before, after, pk0, pk1;
+    long k, nsent = 0;
+    hil_cfg(&hc, n);
+    hc.pause = 0;
+    loop_cfg(&hc.chain, &lc);
+    sines(exc);
+    assert_int_equal(rt_hil_run(c, &hc, f->p, exc, 3, &lc, &f->ops, &L, &r),
+                     PZ_OK);
+    report("physical", &r, &L);
+    assert_int_equal(r.plant_exit, 0);
+    assert_int_equal(r.pauses, 0);
+    for (k = 0; k < n; k++) nsent += r.sent_flag[k];
+    assert_int_equal(nsent, r.sent);
+    assert_int_equal(r.sent + r.withheld, n);
+    assert_int_equal(r.withheld, r.plant.missed);
+    assert_int_equal(L.dropped_count, r.lost);
+    assert_true(r.ctrl.ticks + r.ctrl.missed >= n - 1);
+    before = rt_log_rms(r.y, r.ny, SENSOR, 500, kon);
+    after = rt_log_rms(r.y, r.ny, SENSOR, 1500, n);
+    pk0 = peak(r.y, r.ny, SENSOR, 0, kon);
+    pk1 = peak(r.y, r.ny, SENSOR, kon, n);
+    print_message("feedback S2L: RMS [0.5, 1) s %.4g V, [1.5, 2) s %.4g V "
+                  "(%.1f %%); peak before %.4g V, after %.4g V\n", before,
+                  after, 100.0 * after / before, pk0, pk1);
+    assert_true(pk1 < 2.0 * pk0);
+    assert_true(after < 0.6 * before);
+    rt_hil_result_free(c, &r);
+}
+
 static void test_bad_settings(void **state)
 {
     fix *f = (fix *)*state;
@@ -448,6 +498,7 @@ int main(void)
         cmocka_unit_test(test_bad_settings),
         cmocka_unit_test(test_nominal),
         cmocka_unit_test(test_faults),
+        cmocka_unit_test(test_physical),
     };
     return cmocka_run_group_tests_name("runtime.hil", tests, setup, teardown);
 }
