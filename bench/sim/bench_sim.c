@@ -141,6 +141,7 @@ static int run_rt(const char *src, double seconds)
         printf("real-time scheduling: %s%s\n", rc == 0 ? "" : "not set: ", why);
     }
     rt_loop_cfg_default(&lc, 1, 1);
+    lc.step_missed = 0;                     /* the lock-step plant waits */
     rt_chain_adc_rails(&ch, &lc.y_min[0], &lc.y_max[0]);
     rt_chain_u_limits(&ch, &lo, &hi);
     lc.u_min[0] = lo;

@@ -33,6 +33,7 @@ void rt_loop_cfg_default(rt_loop_cfg *cfg, int ny, int nu)
     cfg->stuck_samples = 200;
     cfg->max_dropped = 2;
     cfg->max_missed = 50;
+    cfg->step_missed = 1;
     cfg->recover_samples = 100;
     cfg->safe_policy = RT_SAFE_RESET;
 }
@@ -218,7 +219,7 @@ void rt_loop_waited(rt_loop *L, long missed)
         L->overrun_count += missed > 0 ? missed : 1;
         L->active |= RT_F_OVERRUN;
         L->flags |= RT_F_OVERRUN;
-        if (missed > 0 && (L->cfg.max_missed == 0
+        if (missed > 0 && L->cfg.step_missed && (L->cfg.max_missed == 0
                            || missed <= L->cfg.max_missed)
             && L->enabled && !L->safe) {
             /* the missed ticks as dropped samples whose command could not

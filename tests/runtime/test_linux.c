@@ -69,9 +69,11 @@ static void test_harness(void **state)
     /* a shared, unprivileged test machine can deschedule the plant process
      * for several periods: hold up to 10 lost samples before going safe */
     lc.max_dropped = 10;
-    /* and freeze it for ~100 ms: step the controller through the missed
-     * ticks however many (rt_loop_waited) rather than going safe */
+    /* and freeze it for ~100 ms: a missed deadline is not a missed plant
+     * period here (the lock-step plant waits for the next write), so the
+     * controller is not stepped through it, and it is never a drop-out */
     lc.max_missed = 0;
+    lc.step_missed = 0;
     rt_chain_adc_rails(&ch, &lc.y_min[0], &lc.y_max[0]);
     rt_chain_u_limits(&ch, &lo, &hi);
     lc.u_min[0] = lo;

@@ -32,7 +32,9 @@
  * written: while control is on, the controller is stepped once per missed
  * tick (ctrl.output, then ctrl.update with the held sample and the command
  * the actuator still holds), so that its internal model keeps time with
- * the plant instead of slipping 2 pi f T in phase per tone.  An overrun that
+ * the plant instead of slipping 2 pi f T in phase per tone (cfg.step_missed;
+ * off for a lock-step plant, whose time waits for the controller).  An
+ * overrun that
  * missed more than cfg.max_missed ticks (the process was descheduled for
  * that long: the controller's state is as stale as after a drop-out) is
  * treated as a drop-out: RT_F_DROPOUT, the safe state, and the same
@@ -125,6 +127,10 @@ typedef struct rt_loop_cfg {
     long max_missed;                /* ticks one overrun may miss before the
                                        controller state counts as stale (a
                                        drop-out: safe state); 0: never      */
+    int step_missed;                /* 1: step the controller through missed
+                                       ticks (the plant's time ran on); 0:
+                                       count only (a lock-step plant that
+                                       waited for the controller)           */
     long recover_samples;           /* good ticks before leaving safe state  */
     int safe_policy;                /* RT_SAFE_RESET or RT_SAFE_FREEZE       */
 } rt_loop_cfg;
@@ -179,8 +185,8 @@ void rt_loop_clear_flags(rt_loop *L);
 
 /* Default configuration for ny sensors and nu actuators: ranges [-10, 10]
  * V and [-200, 200] V, stuck after 200 samples, 2 dropped samples held,
- * an overrun of more than 50 ticks a drop-out, 100 good ticks to recover,
- * RT_SAFE_RESET. */
+ * an overrun of more than 50 ticks a drop-out, missed ticks stepped
+ * through, 100 good ticks to recover, RT_SAFE_RESET. */
 void rt_loop_cfg_default(rt_loop_cfg *cfg, int ny, int nu);
 
 #ifdef __cplusplus
