@@ -25,9 +25,14 @@
  *    the disturbance and sensor-noise sequences that maximize |z_i| in the
  *    linear closed loop (signs of its impulse responses, amplitudes
  *    hardware.disturbance.amplitude_max and the scaling's noise peak) are
- *    run through the generator's fixed-point emulation with the plant:
- *    |z_i| reaches at least 0.9 of its L1 bound (so it is the worst case)
- *    and no state store saturates;
+ *    run through the generator's fixed-point emulation with the plant,
+ *    (a) scaled down to the largest amplitude the actuator passes
+ *    linearly (the loop the L1 bound is for): |z_i| reaches at least 0.9
+ *    of its bound (so it is the worst case) and no state saturates;
+ *    (b) at full amplitude through the amplifier clamp and the
+ *    internal-model hold (the funnel's linear worst case needs 5-7x the
+ *    200 V limit): no state saturates (the stage's x4 headroom,
+ *    codegen/src/scale.c; measured peaks up to 2.3x the linear bound);
  *  - the internal-model poles exactly on the unit circle in the emitted
  *    integer coefficients (<prefix>_model.txt): the magic circle
  *    x1 += c1 x2, x2 += c2 x1_new has the matrix [1 c1; c2 1 + c1 c2],
@@ -37,14 +42,14 @@
  * Word lengths: 16/16 must be refused by the codegen stage with exit 2
  * from its rounding bound; forced through (cg_impl_build_ex, force = 1)
  * it is simulated the same way and the result is reported (docs/codegen.md
- * "Word lengths"); at 10 kHz order 12 the simulation must confirm the
- * refusal (a tone misses the bar).
+ * "Word lengths"); the simulation must confirm the refusal (measured: a
+ * tone or the broadband residual misses its bar on all four designs).
  * design.truth_check = warn: the 10 kHz funnel designs spill over on the
  * 25-mode truth model (closed-loop radius 1.0004-1.0006, design stage's
  * report); codegen's acceptance is against the double design plant, as
  * the issue states, not against the truth model (the sim stage's part).
- * CPU: about 30 s (fe + reduce 4 s, four designs, 20 codegen runs, 24
- * harness builds and runs, the worst-case runs). */
+ * CPU: about 16 s (fe + reduce, four designs, 20 codegen runs, 24
+ * harness builds and runs, the worst-case runs): not "long". */
 #include <math.h>
 #include <stdint.h>
 #include <sys/wait.h>
