@@ -220,20 +220,23 @@ READING = """
   an error), ours refuses with the reason (`no stabilizing solution`, with
   the QZ and SDA reasons); the design stage refuses the companion form there
   even earlier, because eig(Phi_a) misses the tones.
-- Time (`time ours/scipy` < 1 everywhere in this run): the QZ is `dgges3`
-  (blocked Hessenberg-triangular reduction, multishift QZ with aggressive
-  early deflation) with the input compression applied by reflectors, and
-  the SDA cross-check runs only where the QZ solution's own checks cannot
-  certify it (`SDA ran`: a failed check, an a-posteriori error estimate
-  ||Omega^-1|| ||Res|| / ||P|| (floored at cond eps) above 1e-8, or a
-  residual above 1e-12): the companion case, modal-n200-100kHz and
-  random-n200, whose norm-wise estimates (5e-8, 1e-6) are pessimistic
-  (the cross-check then shows 9.3 and 12.3 digits).  Those runs cost QZ +
-  SDA and are the closest to scipy (0.96-0.97 here).  `slower` would mark
-  a case where the full call lost.  The machine is shared (load average
-  below): absolute times move by up to 2x between runs (scipy's
-  modal-n60-1kHz took 14 ms in one run and 27 ms in this one); residuals
-  do not.
+- Time (`time ours/scipy` < 1 everywhere in this run; closest at
+  modal-n60, 0.92-0.99): the QZ is `dgges3` (blocked Hessenberg-triangular
+  reduction, multishift QZ with aggressive early deflation; 1.3-1.8x
+  faster than `dgges` at n = 60-200 here) with the input compression
+  applied by reflectors, and the SDA cross-check runs only where the QZ
+  solution cannot be certified on its own (`SDA ran`: a failed check, an
+  a-posteriori error estimate above 1e-8, or a residual above 1e-12).  The
+  estimate is the norm-wise bound ||Omega^-1|| ||Res|| / ||P|| (floored at
+  cond eps) and, where that is too pessimistic, the gain change of one
+  Newton step solved in the eigenbasis of A - BK: for modal-n200-100kHz
+  and random-n200 the bound says 5.6e-8 and 1e-6, the Newton estimate
+  4.5e-10 and 5.2e-13, the QZ/SDA difference of a forced cross-check
+  5e-10 and 5e-13 -- so SDA is not run there.  Of these cases only the
+  companion form needs it.  `slower` would mark a case where the full call
+  lost.  The machine is shared (load average below): absolute times move
+  by up to 2x between runs (scipy's modal-n60-1kHz took 14 ms in one run
+  and 27 ms in this one); residuals do not.
 """
 
 
