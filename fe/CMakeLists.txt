@@ -10,6 +10,11 @@ add_library(piezoshell::fe ALIAS pz_fe)
 target_include_directories(pz_fe PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_definitions(pz_fe PRIVATE _GNU_SOURCE)
+# the element kernel and the assembly loop: -O3 (GCC vectorizes the small
+# fixed-size loops of the 24 x 24 transformation; no fast-math, so the
+# results are those of -O2: bench/fe/results.md)
+set_source_files_properties(src/shell.c src/assembly.c PROPERTIES
+  COMPILE_OPTIONS "$<$<CONFIG:Release,RelWithDebInfo>:-O3>")
 target_link_libraries(pz_fe
   PUBLIC pz_core
   PRIVATE SuiteSparse::CHOLMOD LAPACKE::LAPACKE pz_warnings m)

@@ -1,28 +1,66 @@
 /* bench_fe.c: assembly benchmark of the fe module (not a test).
  *
- * Times fe_assemble (element kernel + triplets + CHOLMOD compression) on
- * structured conical shells of the funnel's size (r 0.33 -> 0.55 m, 0.4 m
- * long, 4 mm GFRP, clamped narrow rim) refined up to the DOF count given,
- * and reports elements per second of the whole assembly, of the element
- * kernel alone, and the peak memory counted by the context.
- * Usage: bench_fe [max_dof]   (default 1e6); one line per mesh, a
- * markdown table on stdout.
+ * Part 1, cones: times fe_assemble (element kernel + pattern + scatter +
+ * supports + compression of K and M) on structured conical shells of the
+ * funnel's size (r 0.33 -> 0.55 m, 0.4 m long, 4 mm GFRP quadrilaterals,
+ * clamped narrow rim) refined up to the DOF count given, and the element
+ * kernel alone over the same elements.
+ * Part 2, the funnel (--funnel SRC MAXDOF): the case meshes/funnel/
+ * funnel.yaml (laminated sections: GFRP wall, 24 + 6 PZT patches as offset
+ * layers, channels, mounts) meshed by gmsh from funnel.geo at a sequence of
+ * element sizes (geometry.lc, passed with -setnumber like the fe stage
+ * does) up to MAXDOF; gmsh's meshing (and reading the .msh) is timed
+ * apart and kept out of the assembly rate.
+ * Times: CPU time of this process (CLOCK_PROCESS_CPUTIME_ID; the machine
+ * is shared, so this is the primary number) and wall time; gmsh's CPU
+ * from getrusage(RUSAGE_CHILDREN).  Peak memory: what the context counted
+ * (every fe and CHOLMOD allocation) from the start of the assembly, the
+ * mesh included; and the process's maximum resident set.
+ * Usage: bench_fe [max_dof] [--funnel SRC_DIR max_dof]; markdown tables on
+ * stdout.
  */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <time.h>
+#include <unistd.h>
 
+#include "core/case.h"
 #include "fe/mesh.h"
 #include "fe/model.h"
 #include "fe/shell.h"
+#include "fe/stage.h"
 
 static double now(void)
 {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* CPU time of this process (the machine is shared: the primary rate) */
+static double cpu(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static double child_cpu(void)
+{
+    struct rusage ru;
+    getrusage(RUSAGE_CHILDREN, &ru);
+    return (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec
+           + (double)ru.ru_stime.tv_sec + 1e-6 * (double)ru.ru_stime.tv_usec;
+}
+
+static double maxrss_mb(void)
+{
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
+    return (double)ru.ru_maxrss / 1024.0;
 }
 
 /* a cone of nt (around) x nl (along) quads */
@@ -34,6 +72,7 @@ static int cone(pz_ctx *c, int nt, int nl, fe_mesh **m)
     int *nodes = malloc(4 * (size_t)ne * sizeof(int));
     int *list = malloc((size_t)ne * sizeof(int));
     const double pi = 3.14159265358979323846;
+    if (!xyz || !type || !nodes || !list) return PZ_ERR_NOMEM;
     for (i = 0; i < nt; i++)
         for (j = 0; j <= nl; j++) {
             double a = 2 * pi * i / nt, s = (double)j / nl;
@@ -58,13 +97,14 @@ static int cone(pz_ctx *c, int nt, int nl, fe_mesh **m)
     return st;
 }
 
-int main(int argc, char **argv)
+static int bench_cones(double maxdof)
 {
-    double maxdof = argc > 1 ? atof(argv[1]) : 1e6;
     int nt;
-    printf("| DOF | elements | assembly [s] | elements/s (assembly) | "
-           "elements/s (kernel only) | nnz(K) | peak memory [MB] |\n");
-    printf("|---|---|---|---|---|---|---|\n");
+    printf("### Structured cones (one GFRP ply, quadrilaterals)\n\n");
+    printf("| DOF | elements | assembly CPU [s] | assembly wall [s] | "
+           "elements/s CPU (assembly) | elements/s wall (assembly) | "
+           "elements/s CPU (kernel only) | nnz(K) | peak memory [MB] |\n");
+    printf("|---|---|---|---|---|---|---|---|---|\n");
     for (nt = 64; ; nt = (int)(nt * 1.41)) {
         int nl = nt / 4;
         pz_ctx c;
@@ -75,8 +115,8 @@ int main(int argc, char **argv)
         fe_section_def sec;
         fe_support_def sup;
         fe_model md;
-        double t0, t1, tk0, tk1;
-        long e;
+        double t0, t1, c0, c1, k0, k1;
+        long e, ne = (long)nt * nl;
         if (6.0 * nt * (nl + 1) > maxdof * 1.05) break;
         pz_ctx_init(&c);
         pz_suitesparse_install(&c);
@@ -92,14 +132,16 @@ int main(int argc, char **argv)
         md.nsection = 1; md.section = &sec; md.nsupport = 1; md.support = &sup;
         c.peak_bytes = c.live_bytes;
         t0 = now();
+        c0 = cpu();
         if (fe_assemble(&c, m, &md, &S) != PZ_OK) {
             fprintf(stderr, "%s\n", c.msg);
             return 1;
         }
+        c1 = cpu();
         t1 = now();
         /* the kernel alone over the same elements */
-        tk0 = now();
-        for (e = 0; e < (long)nt * nl; e++) {
+        k0 = cpu();
+        for (e = 0; e < ne; e++) {
             fe_shell_in in;
             fe_shell_out out;
             fe_layer lay = {&mat, -2e-3, 2e-3, 0, -1, 0};
@@ -114,14 +156,116 @@ int main(int argc, char **argv)
             in.nlayer = 1; in.layer = &lay; in.drill = FE_DRILL_DEFAULT;
             fe_shell_element(&c, &in, &out);
         }
-        tk1 = now();
-        printf("| %d | %ld | %.3f | %.3g | %.3g | %lld | %.0f |\n", S->n,
-               (long)nt * nl, t1 - t0, nt * nl / (t1 - t0),
-               nt * nl / (tk1 - tk0), (long long)S->K->p[S->n],
-               (double)c.peak_bytes / 1048576.0);
+        k1 = cpu();
+        printf("| %d | %ld | %.3f | %.3f | %.3g | %.3g | %.3g | %lld | %.0f |\n",
+               S->n, ne, c1 - c0, t1 - t0, (double)ne / (c1 - c0),
+               (double)ne / (t1 - t0), (double)ne / (k1 - k0),
+               (long long)S->K->p[S->n], (double)c.peak_bytes / 1048576.0);
         fflush(stdout);
         fe_system_free(&c, &S);
         fe_mesh_free(&c, &m);
     }
+    printf("\n");
+    return 0;
+}
+
+/* The funnel case at element size lc: mesh with gmsh (timed apart), then
+ * assemble.  Returns the DOF count (0 on failure). */
+static int bench_funnel_one(const char *src, double lc, const char *tmp)
+{
+    pz_ctx c;
+    pz_registry *reg = NULL;
+    pz_case *cs = NULL;
+    fe_case_model *cm = NULL;
+    fe_mesh *mesh = NULL;
+    fe_system *S = NULL;
+    char path[4096], ov[128];
+    const char *ovs[1];
+    double g0, g1, gc0, gc1, t0, t1, c0, c1;
+    int st, n = 0;
+    long i, nq = 0, nt3 = 0;
+    pz_ctx_init(&c);
+    pz_suitesparse_install(&c);
+    snprintf(path, sizeof path, "%s/meshes/funnel/funnel.yaml", src);
+    snprintf(ov, sizeof ov, "geometry.lc=%.6g", lc);
+    ovs[0] = ov;
+    st = pz_registry_new(&c, &reg);
+    if (!st) st = pz_registry_add(&c, reg, "fe", fe_keys, fe_nkeys);
+    if (!st) st = pz_case_load(&c, path, ovs, 1, &cs);
+    if (!st) st = pz_case_check(&c, cs, reg) < 0 ? c.status : PZ_OK;
+    if (!st) st = fe_case_model_read(&c, cs, &cm);
+    g0 = now();
+    gc0 = child_cpu();
+    if (!st) st = fe_case_mesh(&c, cs, cm, tmp, &mesh);
+    gc1 = child_cpu();
+    g1 = now();
+    if (!st) {
+        c.peak_bytes = c.live_bytes;
+        t0 = now();
+        c0 = cpu();
+        st = fe_assemble(&c, mesh, &cm->model, &S);
+        c1 = cpu();
+        t1 = now();
+    }
+    if (st) {
+        fprintf(stderr, "bench_fe: funnel lc %g: %s\n", lc, c.msg);
+    } else {
+        for (i = 0; i < mesh->nelem; i++) {
+            nq += mesh->etype[i] == FE_QUAD4;
+            nt3 += mesh->etype[i] == FE_TRI3;
+        }
+        n = S->n;
+        printf("| %.4g | %d | %ld | %ld / %ld | %.1f (%.1f CPU) | %.3f | "
+               "%.3f | %.3g | %.3g | %lld | %.0f | %.0f |\n",
+               lc, S->n, S->nelem, nq, nt3, g1 - g0, gc1 - gc0, c1 - c0,
+               t1 - t0, (double)S->nelem / (c1 - c0),
+               (double)S->nelem / (t1 - t0), (long long)S->K->p[S->n],
+               (double)c.peak_bytes / 1048576.0, maxrss_mb());
+        fflush(stdout);
+    }
+    fe_system_free(&c, &S);
+    fe_mesh_free(&c, &mesh);
+    fe_case_model_free(&c, &cm);
+    pz_case_free(&c, &cs);
+    pz_registry_free(&c, &reg);
+    snprintf(path, sizeof path, "%s/mesh.msh", tmp);
+    unlink(path);
+    return n;
+}
+
+static int bench_funnel(const char *src, double maxdof)
+{
+    /* the default lc = 0.03 gives 19138 DOFs, DOFs ~ lc^-2: refined
+     * until the first mesh of at least maxdof */
+    static const double lcs[] = {0.03, 0.02, 0.014, 0.01, 0.007, 0.005,
+                                 0.004, 0.0035, 0.003};
+    char tmp[] = "/tmp/bench_fe_XXXXXX";
+    size_t k;
+    if (mkdtemp(tmp) == NULL) { perror("mkdtemp"); return 1; }
+    printf("### The funnel (meshes/funnel/funnel.yaml meshed by gmsh at "
+           "geometry.lc)\n\n");
+    printf("| lc [m] | DOF | shell elements | quads / triangles | gmsh + read "
+           "wall [s] (gmsh CPU) | assembly CPU [s] | assembly wall [s] | "
+           "elements/s CPU | elements/s wall | nnz(K) | peak memory [MB] | "
+           "max RSS [MB] |\n");
+    printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for (k = 0; k < sizeof lcs / sizeof lcs[0]; k++) {
+        int n = bench_funnel_one(src, lcs[k], tmp);
+        if (n == 0) { rmdir(tmp); return 1; }
+        if (n >= maxdof) break;
+    }
+    rmdir(tmp);
+    printf("\n");
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    double maxdof = argc > 1 ? atof(argv[1]) : 1e6;
+    int k;
+    if (bench_cones(maxdof)) return 1;
+    for (k = 2; k + 2 < argc + 1; k++)
+        if (strcmp(argv[k], "--funnel") == 0 && k + 2 < argc)
+            return bench_funnel(argv[k + 1], atof(argv[k + 2]));
     return 0;
 }

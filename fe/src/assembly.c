@@ -2,16 +2,18 @@
  * channels, shaker and measurement points, loads and the static solve.
  *
  * Method (see fe/model.h for the equations): the symmetric-lower CSC
- * pattern of the free DOFs is built from the node adjacency (build_pattern)
- * and the element matrices of fe_shell_element are scattered into it
- * (pat_find); exact zeros are dropped.  Springs and the open-circuit
+ * pattern of the free DOFs is built from the node graph (build_pattern:
+ * node -> element lists and a marker, no sort of all pairs) and the
+ * element matrices of fe_shell_element are scattered into it through
+ * per-node-pair offsets (pattern_scatter, no search per entry); exact
+ * zeros are dropped.  Springs and the open-circuit
  * stiffening k k' / C of voltage sensors are triplets that CHOLMOD
- * compresses (cholmod_l_triplet_to_sparse) and adds (cholmod_l_add); Kuv
+ * compresses (cholmod_l_triplet_to_sparse) and a sorted merge adds; Kuv
  * (n x npatch) is compressed from triplets too.  Results are core's
  * pz_sparse (int64 CSC, the layout of cholmod_l).  Fixed DOFs are never
  * numbered.
- * Workspace: the node pairs (16 per quadrilateral), the pattern and two
- * value arrays, one n-vector per channel at a time.
+ * Workspace: the node graph (10 pairs per quadrilateral, 12 bytes each),
+ * the pattern and two value arrays, one n-vector per channel at a time.
  * Failure modes: PZ_ERR_INPUT naming the group, element or item at fault;
  * PZ_ERR_NOMEM; PZ_ERR_NUMERIC (CHOLMOD failure, residual check).
  */
@@ -146,12 +148,6 @@ static void cm_view(const pz_sparse *A, cholmod_sparse *S)
 }
 
 /* ---- helpers --------------------------------------------------------- */
-
-static int cmp_i64(const void *a, const void *b)
-{
-    int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
-    return x < y ? -1 : (x > y);
-}
 
 /* Errors of the helpers are reported as from fe_assemble. */
 /* What to change when the model does not fit (core/mem.h). */
@@ -298,172 +294,365 @@ static void make_input(const fe_mesh *mesh, const fe_model *md, int e,
 
 /* ---- the sparsity pattern --------------------------------------------- */
 
-/* Symmetric-lower CSC pattern of K and M: the column of DOF d holds every
- * DOF >= d of the nodes that share an element with d's node (DOFs are
- * numbered node by node, so rows come sorted).  Values are not allocated
- * beyond the pattern's x (zeros). */
-static int build_pattern(pz_ctx *c, const fe_mesh *mesh,
-                         const fe_system *S, pz_sparse **P)
+/* Symmetric-lower CSC pattern of K and M, and the scatter map into it.
+ * The column of DOF d holds every DOF >= d of the nodes that share an
+ * element, or one of the ncl extra cliques (cnode[cptr[k] .. cptr[k+1]):
+ * the nodes of an open-circuit sensor channel, whose condensed stiffening
+ * couples them all), with d's node (DOFs are numbered node by node, so rows come
+ * sorted, node block after node block).  The node graph is built from
+ * the node -> element lists with a marker (no sort of all pairs): nbr
+ * lists, for each node b, the nodes q >= b sharing an element with it,
+ * ascending (b itself first).  The scatter map: the entry (row r, column
+ * d) of a node pair (q, b), q >= b, with q the k-th entry of b's list, is
+ * at  p0[d] + boff[nptr[b] + k] + r. */
+typedef struct pattern {
+    pz_sparse *P;
+    int64_t *nptr;      /* nnode + 1: b's list is nbr[nptr[b] .. nptr[b+1]) */
+    int *nbr;
+    int64_t *boff;      /* per list entry: rows before q's block in the
+                           column minus q's first DOF                      */
+    int64_t *p0;        /* per DOF d: p[d] - (d - first DOF of d's node)   */
+} pattern;
+
+/* Free the scatter map, keep P. */
+static void pattern_free_map(pz_ctx *c, pattern *pt)
 {
-    int64_t *pair = NULL, np = 0, k, q, nnz = 0;
-    int64_t *nptr = NULL;
-    int *nbr = NULL, e, a, b, nn = mesh->nnode, st = PZ_OK;
+    pz_free(c, pt->nptr);
+    pz_free(c, pt->nbr);
+    pz_free(c, pt->boff);
+    pz_free(c, pt->p0);
+    pt->nptr = pt->boff = pt->p0 = NULL;
+    pt->nbr = NULL;
+}
+
+static void pattern_free(pz_ctx *c, pattern *pt)
+{
+    pz_sparse_free(c, &pt->P);
+    pz_free(c, pt->nptr);
+    pz_free(c, pt->nbr);
+    pz_free(c, pt->boff);
+    pz_free(c, pt->p0);
+    memset(pt, 0, sizeof(*pt));
+}
+
+static int build_pattern(pz_ctx *c, const fe_mesh *mesh,
+                         const fe_system *S, int ncl, const int64_t *cptr,
+                         const int *cnode, pattern *pt)
+{
+    int64_t np = 0, nent = 0, q, nnz = 0, nsum = 0;
+    int64_t *eptr = NULL;
+    int *elist = NULL, *mark = NULL, *first = NULL, *nfree = NULL;
+    int e, a, b, nn = mesh->nnode, st = PZ_OK;
     char what[320];
-    *P = NULL;
+    memset(pt, 0, sizeof(*pt));
     for (e = 0; e < mesh->nelem; e++)
         if (S->elem_section[e] >= 0) {
             int nv = mesh->eptr[e + 1] - mesh->eptr[e];
-            np += (int64_t)nv * nv;
+            np += (int64_t)nv * (nv + 1) / 2;   /* pairs q >= b */
+            nsum += nv;
         }
-    /* memory budget (core/mem.h), first the node pairs (8 + 4 bytes per
-     * pair, before duplicates are removed) */
+    for (e = 0; e < ncl; e++) {                 /* extra cliques */
+        int64_t nv = cptr[e + 1] - cptr[e];
+        np += nv * (nv + 1) / 2;
+        nsum += nv;
+    }
+    /* memory budget (core/mem.h), first the node graph: node -> element
+     * lists (4 bytes per element node, 8 per node), the neighbour lists
+     * and their offsets (4 + 8 bytes per node pair q >= b, before
+     * duplicates are removed), three node arrays */
     snprintf(what, sizeof what, "fe: the node pairs of the mesh (%d nodes, "
              "%d elements)", nn, mesh->nelem);
-    st = pz_mem_require(c, 12u * (uint64_t)np + 8u * (uint64_t)nn, what,
-                        FE_MEM_HINT);
+    st = pz_mem_require(c, 4u * (uint64_t)nsum + 12u * (uint64_t)np +
+                            28u * (uint64_t)nn, what, FE_MEM_HINT);
     if (st) goto done;
-    pair = (int64_t *)pz_malloc(c, (size_t)np + 1, sizeof(int64_t));
-    nptr = (int64_t *)pz_calloc(c, (size_t)nn + 1, sizeof(int64_t));
-    if (pair == NULL || nptr == NULL) { st = PZ_ERR_NOMEM; goto done; }
-    np = 0;
+    eptr = (int64_t *)pz_calloc(c, (size_t)nn + 1, sizeof(int64_t));
+    elist = (int *)pz_malloc(c, (size_t)nsum + 1, sizeof(int));
+    mark = (int *)pz_malloc(c, (size_t)nn + 1, sizeof(int));
+    first = (int *)pz_malloc(c, (size_t)nn + 1, sizeof(int));
+    nfree = (int *)pz_calloc(c, (size_t)nn + 1, sizeof(int));
+    pt->nptr = (int64_t *)pz_calloc(c, (size_t)nn + 1, sizeof(int64_t));
+    pt->nbr = (int *)pz_malloc(c, (size_t)np + 1, sizeof(int));
+    pt->boff = (int64_t *)pz_malloc(c, (size_t)np + 1, sizeof(int64_t));
+    pt->p0 = (int64_t *)pz_malloc(c, (size_t)S->n + 1, sizeof(int64_t));
+    if (!eptr || !elist || !mark || !first || !nfree || !pt->nptr ||
+        !pt->nbr || !pt->boff || !pt->p0) {
+        st = PZ_ERR_NOMEM;
+        goto done;
+    }
+    /* node -> elements */
     for (e = 0; e < mesh->nelem; e++) {
-        const int *en = mesh->enode + mesh->eptr[e];
-        int nv = mesh->eptr[e + 1] - mesh->eptr[e];
         if (S->elem_section[e] < 0) continue;
-        for (a = 0; a < nv; a++)
-            for (b = 0; b < nv; b++)
-                if (en[a] >= en[b])         /* row node >= column node */
-                    pair[np++] = (int64_t)en[b] * nn + en[a];
+        for (a = mesh->eptr[e]; a < mesh->eptr[e + 1]; a++)
+            eptr[mesh->enode[a] + 1]++;
     }
-    qsort(pair, (size_t)np, sizeof(int64_t), cmp_i64);
-    k = 0;
-    for (q = 0; q < np; q++)
-        if (q == 0 || pair[q] != pair[q - 1]) pair[k++] = pair[q];
-    np = k;
-    nbr = (int *)pz_malloc(c, (size_t)np + 1, sizeof(int));
-    if (nbr == NULL) { st = PZ_ERR_NOMEM; goto done; }
-    for (q = 0; q < np; q++) {                   /* node CSR by column */
-        nptr[pair[q] / nn + 1]++;
-        nbr[q] = (int)(pair[q] % nn);
+    for (e = 0; e < ncl; e++)
+        for (q = cptr[e]; q < cptr[e + 1]; q++) eptr[cnode[q] + 1]++;
+    for (a = 0; a < nn; a++) eptr[a + 1] += eptr[a];
+    for (e = 0; e < mesh->nelem; e++) {
+        if (S->elem_section[e] < 0) continue;
+        for (a = mesh->eptr[e]; a < mesh->eptr[e + 1]; a++)
+            elist[eptr[mesh->enode[a]]++] = e;
     }
-    for (a = 0; a < nn; a++) nptr[a + 1] += nptr[a];
-    /* count, then fill */
-    for (b = 0; b < nn; b++)
+    for (e = 0; e < ncl; e++)          /* clique e is "element" nelem + e */
+        for (q = cptr[e]; q < cptr[e + 1]; q++)
+            elist[eptr[cnode[q]]++] = mesh->nelem + e;
+    for (a = nn; a > 0; a--) eptr[a] = eptr[a - 1];
+    eptr[0] = 0;
+    /* free DOFs of each node: consecutive from first[] */
+    for (b = 0; b < nn; b++) {
+        first[b] = -1;
+        mark[b] = -1;
         for (a = 0; a < 6; a++) {
-            int d = S->node_dof[6 * b + a], r, cc;
+            int d = S->node_dof[6 * b + a];
             if (d < 0) continue;
-            for (q = nptr[b]; q < nptr[b + 1]; q++)
-                for (cc = 0; cc < 6; cc++) {
-                    r = S->node_dof[6 * nbr[q] + cc];
-                    if (r >= d) nnz++;
-                }
+            if (first[b] < 0) first[b] = d;
+            nfree[b]++;
         }
+    }
+    /* neighbour lists q >= b, ascending; offsets; column counts */
+    for (b = 0; b < nn; b++) {
+        int cnt = 0, i, j, *list = pt->nbr + nent;  /* sorted in place */
+        int64_t cum = 0;
+        for (q = eptr[b]; q < eptr[b + 1]; q++) {
+            int el = elist[q];
+            int64_t r0, r1, r;
+            const int *nodes;
+            if (el < mesh->nelem) {
+                r0 = mesh->eptr[el];
+                r1 = mesh->eptr[el + 1];
+                nodes = mesh->enode;
+            } else {
+                r0 = cptr[el - mesh->nelem];
+                r1 = cptr[el - mesh->nelem + 1];
+                nodes = cnode;
+            }
+            for (r = r0; r < r1; r++) {
+                int nq = nodes[r];
+                if (nq < b || mark[nq] == b) continue;
+                mark[nq] = b;
+                list[cnt++] = nq;
+            }
+        }
+        for (i = 1; i < cnt; i++) {                 /* insertion sort */
+            int v = list[i];
+            for (j = i; j > 0 && list[j - 1] > v; j--) list[j] = list[j - 1];
+            list[j] = v;
+        }
+        for (i = 0; i < cnt; i++) {
+            pt->boff[nent] = cum - (first[list[i]] >= 0 ? first[list[i]] : 0);
+            cum += nfree[list[i]];
+            nent++;
+        }
+        pt->nptr[b + 1] = nent;
+        for (a = 0; a < nfree[b]; a++) nnz += cum - a;  /* column d = first+a */
+    }
     /* then K and M, now that the pattern's size is known: the pattern
-     * (16 bytes per entry), the values of K and M (8 + 8) and the two
-     * matrices handed to the stage (16 + 16): 64 bytes per entry */
+     * with K's values (16 bytes per entry; K is compacted in place), M's
+     * values and rows (8 + 8), Rayleigh's Dd (16) and room for the merge
+     * of stiffness entries outside the pattern (16): at most 64 bytes per
+     * entry */
     snprintf(what, sizeof what, "fe: K and M of the mesh (%d DOFs, %lld "
              "nonzeros each in the lower triangle)", S->n, (long long)nnz);
     st = pz_mem_require(c, 64u * (uint64_t)nnz, what, FE_MEM_HINT);
     if (st) goto done;
-    st = pz_sparse_new(c, S->n, S->n, nnz, 1, P);
+    st = pz_sparse_new(c, S->n, S->n, nnz, 1, &pt->P);
     if (st) goto done;
     nnz = 0;
-    (*P)->p[0] = 0;
+    pt->P->p[0] = 0;
     for (b = 0; b < nn; b++)
-        for (a = 0; a < 6; a++) {
-            int d = S->node_dof[6 * b + a], r, cc;
-            if (d < 0) continue;
-            for (q = nptr[b]; q < nptr[b + 1]; q++)
-                for (cc = 0; cc < 6; cc++) {
-                    r = S->node_dof[6 * nbr[q] + cc];
+        for (a = 0; a < nfree[b]; a++) {
+            int d = first[b] + a, r, cc;
+            int64_t k;
+            pt->p0[d] = nnz - a;
+            for (k = pt->nptr[b]; k < pt->nptr[b + 1]; k++) {
+                int nq = pt->nbr[k];
+                for (cc = 0; cc < nfree[nq]; cc++) {
+                    r = first[nq] + cc;
                     if (r >= d) {
-                        (*P)->i[nnz] = r;
-                        (*P)->x[nnz++] = 0;
+                        pt->P->i[nnz] = r;
+                        pt->P->x[nnz++] = 0;
                     }
                 }
-            (*P)->p[d + 1] = nnz;
+            }
+            pt->P->p[d + 1] = nnz;
         }
 done:
-    pz_free(c, pair);
-    pz_free(c, nptr);
-    pz_free(c, nbr);
+    pz_free(c, eptr);
+    pz_free(c, elist);
+    pz_free(c, mark);
+    pz_free(c, first);
+    pz_free(c, nfree);
+    if (st) pattern_free(c, pt);
     return st;
 }
 
-/* Position of (row, col) in the pattern (present by construction). */
-static int64_t pat_find(const pz_sparse *P, int64_t row, int64_t col)
+/* Add element matrices K, M (nd x nd column-major, DOFs gd, -1 fixed) of
+ * the nodes en[0..nv) into Kx, Mx at the pattern's positions. */
+static void pattern_scatter(const pattern *pt, const int *en, int nv,
+                            const int *gd, const double *K, const double *M,
+                            double *Kx, double *Mx)
 {
-    int64_t lo = P->p[col], hi = P->p[col + 1] - 1;
-    while (lo <= hi) {
-        int64_t mid = lo + (hi - lo) / 2;
-        if (P->i[mid] == row) return mid;
-        if (P->i[mid] < row) lo = mid + 1;
-        else hi = mid - 1;
-    }
-    return -1;
+    int a, b, j, k, nd = 6 * nv;
+    for (b = 0; b < nv; b++)
+        for (a = 0; a < nv; a++) {
+            int nb = en[b], na = en[a];
+            int64_t ent, off;
+            if (na < nb) continue;                   /* as (b, a) */
+            for (ent = pt->nptr[nb]; pt->nbr[ent] != na; ent++) {}
+            off = pt->boff[ent];
+            for (k = 0; k < 6; k++) {
+                int d = gd[6 * b + k];
+                int64_t base;
+                const double *Kc, *Mc;
+                if (d < 0) continue;
+                base = pt->p0[d] + off;
+                Kc = K + (size_t)nd * (size_t)(6 * b + k) + 6 * a;
+                Mc = M + (size_t)nd * (size_t)(6 * b + k) + 6 * a;
+                for (j = 0; j < 6; j++) {
+                    int r = gd[6 * a + j];
+                    if (r < d) continue;         /* fixed, or upper */
+                    Kx[base + r] += Kc[j];
+                    Mx[base + r] += Mc[j];
+                }
+            }
+        }
 }
 
-/* New CSC with the pattern of P, values x, exact zeros dropped. */
-static int pat_values(pz_ctx *c, const pz_sparse *P, const double *x,
+/* New CSC with the pattern of P and the values *x, exact zeros dropped:
+ * *x is compacted in place and becomes the new matrix's values (*x is
+ * NULL afterwards, also on failure, when it has been freed). */
+static int pat_values(pz_ctx *c, const pz_sparse *P, double **x,
                       pz_sparse **A)
 {
-    int64_t q, nnz = 0;
+    int64_t q, nnz = 0, *ri = NULL;
     int j, st;
-    for (q = 0; q < P->p[P->n]; q++) nnz += x[q] != 0.0;
-    st = pz_sparse_new(c, P->m, P->n, nnz, 1, A);
-    if (st) return st;
+    double *v = *x;
+    void *nv;
+    *x = NULL;
+    for (q = 0; q < P->p[P->n]; q++) nnz += v[q] != 0.0;
+    st = pz_sparse_new(c, P->m, P->n, 1, 1, A);
+    ri = (int64_t *)pz_malloc(c, (size_t)nnz + 1, sizeof(int64_t));
+    if (st || ri == NULL) {
+        pz_free(c, v);
+        pz_free(c, ri);
+        pz_sparse_free(c, A);
+        return st ? st : PZ_ERR_NOMEM;
+    }
     nnz = 0;
     (*A)->p[0] = 0;
     for (j = 0; j < P->n; j++) {
         for (q = P->p[j]; q < P->p[j + 1]; q++)
-            if (x[q] != 0.0) {
-                (*A)->i[nnz] = P->i[q];
-                (*A)->x[nnz++] = x[q];
+            if (v[q] != 0.0) {
+                ri[nnz] = P->i[q];
+                v[nnz++] = v[q];
             }
         (*A)->p[j + 1] = nnz;
+    }
+    nv = pz_realloc(c, v, (size_t)nnz + 1, sizeof(double));
+    if (nv == NULL) {
+        pz_free(c, v);
+        pz_free(c, ri);
+        pz_sparse_free(c, A);
+        return PZ_ERR_NOMEM;
+    }
+    pz_free(c, (*A)->i);
+    pz_free(c, (*A)->x);
+    (*A)->i = ri;
+    (*A)->x = (double *)nv;
+    return PZ_OK;
+}
+
+/* Drop the exact zeros of P's values in place (its arrays shrunk). */
+static int pat_compact(pz_ctx *c, pz_sparse *P)
+{
+    int64_t q, nnz = 0, start = 0;
+    int j;
+    void *ni, *nx;
+    for (j = 0; j < P->n; j++) {
+        int64_t end = P->p[j + 1];
+        for (q = start; q < end; q++)
+            if (P->x[q] != 0.0) {
+                P->i[nnz] = P->i[q];
+                P->x[nnz++] = P->x[q];
+            }
+        start = end;
+        P->p[j + 1] = nnz;
+    }
+    ni = pz_realloc(c, P->i, (size_t)nnz + 1, sizeof(int64_t));
+    if (ni == NULL) return PZ_ERR_NOMEM;
+    P->i = (int64_t *)ni;
+    nx = pz_realloc(c, P->x, (size_t)nnz + 1, sizeof(double));
+    if (nx == NULL) return PZ_ERR_NOMEM;
+    P->x = (double *)nx;
+    return PZ_OK;
+}
+
+/* C = alpha A + beta B for sparse matrices of one shape with sorted
+ * columns (both symmetric-lower here): a merge column by column, the
+ * union of the two patterns (entries summing to zero kept), the values
+ * alpha a + beta b in that order, as cholmod_l_add computes them. */
+static int sparse_axpby(pz_ctx *c, double alpha, const pz_sparse *A,
+                        double beta, const pz_sparse *B, pz_sparse **C)
+{
+    int64_t nnz = 0, pa, pb;
+    int j, pass, st;
+    *C = NULL;
+    for (pass = 0; pass < 2; pass++) {
+        nnz = 0;
+        for (j = 0; j < A->n; j++) {
+            int64_t ea = A->p[j + 1], eb = B->p[j + 1];
+            pa = A->p[j];
+            pb = B->p[j];
+            while (pa < ea || pb < eb) {
+                int64_t ra = pa < ea ? A->i[pa] : INT64_MAX;
+                int64_t rb = pb < eb ? B->i[pb] : INT64_MAX;
+                if (pass == 1) {
+                    if (ra == rb) {
+                        (*C)->i[nnz] = ra;
+                        (*C)->x[nnz] = alpha * A->x[pa] + beta * B->x[pb];
+                    } else if (ra < rb) {
+                        (*C)->i[nnz] = ra;
+                        (*C)->x[nnz] = alpha * A->x[pa];
+                    } else {
+                        (*C)->i[nnz] = rb;
+                        (*C)->x[nnz] = beta * B->x[pb];
+                    }
+                }
+                if (ra <= rb) pa++;
+                if (rb <= ra) pb++;
+                nnz++;
+            }
+            if (pass == 1) (*C)->p[j + 1] = nnz;
+        }
+        if (pass == 0) {
+            st = pz_sparse_new(c, A->m, A->n, nnz, A->symmetric, C);
+            if (st) return st;
+            (*C)->p[0] = 0;
+        }
     }
     return PZ_OK;
 }
 
-/* A = A + E (symmetric lower both), through CHOLMOD; A replaced. */
+/* A = A + E (symmetric lower both); A replaced. */
 static int sparse_add_to(pz_ctx *c, pz_sparse **A, const pz_sparse *E)
 {
-    cholmod_common cm;
-    cholmod_sparse vA, vE, *D;
-    double one[2] = {1, 0};
-    int st = PZ_OK;
-    int64_t nnz;
     pz_sparse *R = NULL;
-    cm_start(c, &cm);
-    cm_view(*A, &vA);
-    cm_view(E, &vE);
-    D = cholmod_l_add(&vA, &vE, one, one, 1, 1, &cm);
-    if (D == NULL) {
-        st = PZ_ERROR(c, cm.status == CHOLMOD_OUT_OF_MEMORY ? PZ_ERR_NOMEM
-                                                           : PZ_ERR_NUMERIC,
-                      "cholmod_l_add failed (status %d)", cm.status);
-    } else {
-        nnz = ((int64_t *)D->p)[(*A)->n];
-        st = pz_sparse_new(c, (*A)->m, (*A)->n, nnz, 1, &R);
-        if (!st) {
-            memcpy(R->p, D->p, (size_t)((*A)->n + 1) * sizeof(int64_t));
-            memcpy(R->i, D->i, (size_t)nnz * sizeof(int64_t));
-            memcpy(R->x, D->x, (size_t)nnz * sizeof(double));
-        }
-    }
-    cholmod_l_free_sparse(&D, &cm);
-    cholmod_l_finish(&cm);
-    st = cm_nomem(c, st);
-    if (st) {
-        pz_sparse_free(c, &R);
-        return st;
-    }
+    int st = sparse_axpby(c, 1.0, *A, 1.0, E, &R);
+    if (st) return st;
     pz_sparse_free(c, A);
     *A = R;
     return PZ_OK;
 }
 
 /* ---- assembly -------------------------------------------------------- */
+
+static int elem_min_node(const fe_mesh *mesh, int e)
+{
+    int a, m = mesh->enode[mesh->eptr[e]];
+    for (a = mesh->eptr[e] + 1; a < mesh->eptr[e + 1]; a++)
+        if (mesh->enode[a] < m) m = mesh->enode[a];
+    return m;
+}
 
 int fe_assemble(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
                 fe_system **out)
@@ -477,6 +666,11 @@ int fe_assemble(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
     double *kv = NULL;
     fe_shell_out *eo = NULL;
     pz_sparse *P = NULL;
+    pattern pat = {NULL, NULL, NULL, NULL, NULL};
+    int *order = NULL, *ocount = NULL, nact = 0, ie;
+    pz_sparse *E = NULL;
+    int64_t *cptr = NULL, ncnode = 0;
+    int *cnode = NULL, *cmark = NULL, ncl = 0;
     double *Kx = NULL, *Mx = NULL;
     int st = PZ_OK, e, k, maxply = 0, n = 0, i;
     double drill = md->drill > 0 ? md->drill : FE_DRILL_DEFAULT;
@@ -636,17 +830,90 @@ int fe_assemble(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
     if (!S->cap || !S->patch_area) { st = PZ_ERR_NOMEM; goto done; }
 
     /* the pattern, then the element loop scattering into it */
-    st = build_pattern(c, mesh, S, &P);
+    /* the open-circuit (voltage) sensor channels couple all the nodes of
+     * their patches: cliques of the pattern */
+    for (k = 0; k < md->nchannel; k++) {
+        const fe_channel_def *ch = &md->channel[k];
+        int j;
+        if (ch->role != FE_SENSOR || ch->output != FE_OUT_VOLTAGE) continue;
+        for (j = 0; j < ch->npatch; j++) {
+            const fe_group *g;
+            if (ch->patch[j] < 0 || ch->patch[j] >= md->npatch) continue;
+            g = fe_mesh_group(mesh, md->patch[ch->patch[j]].group);
+            if (g != NULL) ncnode += g->nnode;
+        }
+        ncl++;
+    }
+    cptr = (int64_t *)pz_calloc(c, (size_t)ncl + 1, sizeof(int64_t));
+    cnode = (int *)pz_malloc(c, (size_t)ncnode + 1, sizeof(int));
+    cmark = (int *)pz_malloc(c, (size_t)mesh->nnode + 1, sizeof(int));
+    if (!cptr || !cnode || !cmark) { st = PZ_ERR_NOMEM; goto done; }
+    for (i = 0; i < mesh->nnode; i++) cmark[i] = -1;
+    ncl = 0;
+    ncnode = 0;
+    for (k = 0; k < md->nchannel; k++) {
+        const fe_channel_def *ch = &md->channel[k];
+        int j, q;
+        if (ch->role != FE_SENSOR || ch->output != FE_OUT_VOLTAGE) continue;
+        for (j = 0; j < ch->npatch; j++) {
+            const fe_group *g;
+            if (ch->patch[j] < 0 || ch->patch[j] >= md->npatch) continue;
+            g = fe_mesh_group(mesh, md->patch[ch->patch[j]].group);
+            for (q = 0; g != NULL && q < g->nnode; q++)
+                if (active[g->node[q]] && cmark[g->node[q]] != k) {
+                    cmark[g->node[q]] = k;
+                    cnode[ncnode++] = g->node[q];
+                }
+        }
+        cptr[++ncl] = ncnode;
+    }
+    pz_free(c, cmark);
+    cmark = NULL;
+    st = build_pattern(c, mesh, S, ncl, cptr, cnode, &pat);
+    pz_free(c, cptr);
+    pz_free(c, cnode);
+    cptr = NULL;
+    cnode = NULL;
     if (st) goto done;
-    Kx = (double *)pz_calloc(c, (size_t)P->p[n] + 1, sizeof(double));
+    P = pat.P;
+    Kx = P->x;                        /* K's values in the pattern (zeros) */
     Mx = (double *)pz_calloc(c, (size_t)P->p[n] + 1, sizeof(double));
-    if (Kx == NULL || Mx == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    if (Mx == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    /* elements in the order of their lowest node (a counting sort): the
+     * scatter then walks the columns of K and M forward instead of at
+     * random (gmsh numbers nodes and elements apart) */
+    order = (int *)pz_malloc(c, (size_t)mesh->nelem + 1, sizeof(int));
+    ocount = (int *)pz_calloc(c, (size_t)mesh->nnode + 1, sizeof(int));
+    if (order == NULL || ocount == NULL) { st = PZ_ERR_NOMEM; goto done; }
     for (e = 0; e < mesh->nelem; e++) {
+        if (S->elem_section[e] < 0) continue;
+        ocount[elem_min_node(mesh, e) + 1]++;
+    }
+    for (i = 0; i < mesh->nnode; i++) ocount[i + 1] += ocount[i];
+    for (e = 0; e < mesh->nelem; e++) {
+        if (S->elem_section[e] < 0) continue;
+        order[ocount[elem_min_node(mesh, e)]++] = e;
+    }
+    nact = ocount[mesh->nnode - 1 >= 0 ? mesh->nnode - 1 : 0];
+    pz_free(c, ocount);
+    ocount = NULL;
+    for (ie = 0; ie < nact; ie++) {
         fe_shell_in in;
-        int sec = S->elem_section[e], nv, gd[24], a, b, side;
-        if (sec < 0) continue;
+        int sec, nv, gd[24], a, b, side;
+        e = order[ie];
+        sec = S->elem_section[e];
         make_input(mesh, md, e, sec, ptop[e], pbot[e], drill, lay, &in);
         if (fe_shell_element(c, &in, eo) != PZ_OK) {
+            /* report the first bad element in the file's order */
+            c->status = PZ_OK;
+            c->msg[0] = '\0';
+            for (e = 0; e < mesh->nelem; e++) {
+                sec = S->elem_section[e];
+                if (sec < 0) continue;
+                make_input(mesh, md, e, sec, ptop[e], pbot[e], drill, lay,
+                           &in);
+                if (fe_shell_element(c, &in, eo) != PZ_OK) break;
+            }
             st = elem_error(c, mesh, e, md->section[sec].name);
             goto done;
         }
@@ -656,17 +923,8 @@ int fe_assemble(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
             for (k = 0; k < 6; k++)
                 gd[6 * a + k] =
                     S->node_dof[6 * mesh->enode[mesh->eptr[e] + a] + k];
-        for (b = 0; b < 6 * nv; b++) {
-            if (gd[b] < 0) continue;
-            for (a = 0; a < 6 * nv; a++) {
-                size_t ab = (size_t)a + (size_t)eo->ndof * (size_t)b;
-                int64_t pos;
-                if (gd[a] < gd[b]) continue;         /* lower triangle */
-                pos = pat_find(P, gd[a], gd[b]);
-                Kx[pos] += eo->K[ab];
-                Mx[pos] += eo->M[ab];
-            }
-        }
+        pattern_scatter(&pat, mesh->enode + mesh->eptr[e], nv, gd, eo->K,
+                        eo->M, Kx, Mx);
         for (a = 0; a < nv; a++)
             for (b = 0; b < nv; b++)
                 S->mass += eo->M[(size_t)(6 * a) +
@@ -684,6 +942,9 @@ int fe_assemble(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
             }
         }
     }
+    pattern_free_map(c, &pat);
+    pz_free(c, order);
+    order = NULL;
     /* springs to ground */
     for (k = 0; k < md->nsupport; k++) {
         const fe_support_def *sp = &md->support[k];
@@ -849,48 +1110,57 @@ int fe_assemble(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
         if (st) goto done;
     }
     /* K and M from the pattern; springs and open-circuit stiffening (the
-     * triplets tK) added through CHOLMOD */
-    st = pat_values(c, P, Kx, &S->K);
-    if (!st) st = pat_values(c, P, Mx, &S->M);
-    if (st) goto done;
+     * triplets tK, compressed by CHOLMOD) added into the pattern where it
+     * has the entry (springs: the diagonal), the rest merged */
     if (tK.n > 0) {
-        pz_sparse *E = NULL;
+        int64_t q, r, kept = 0;
+        int j;
         st = trip_compress(c, &tK, n, n, 1, &E);
-        if (!st) st = sparse_add_to(c, &S->K, E);
-        pz_sparse_free(c, &E);
         if (st) goto done;
+        for (j = 0; j < n; j++) {
+            int64_t start = kept;
+            for (q = E->p[j]; q < E->p[j + 1]; q++) {
+                int64_t lo = P->p[j], hi = P->p[j + 1] - 1, pos = -1;
+                r = E->i[q];
+                while (lo <= hi) {               /* rows of P sorted */
+                    int64_t mid = lo + (hi - lo) / 2;
+                    if (P->i[mid] == r) { pos = mid; break; }
+                    if (P->i[mid] < r) lo = mid + 1;
+                    else hi = mid - 1;
+                }
+                if (pos >= 0) {
+                    Kx[pos] += E->x[q];
+                } else {
+                    E->i[kept] = r;
+                    E->x[kept++] = E->x[q];
+                }
+            }
+            E->p[j] = start;
+        }
+        E->p[n] = kept;
     }
+    st = pat_values(c, P, &Mx, &S->M);   /* Mx becomes M's values */
+    if (st) goto done;
+    st = pat_compact(c, P);           /* K is the pattern, zeros dropped */
+    if (st) goto done;
+    S->K = P;
+    pat.P = P = NULL;
+    Kx = NULL;
+    if (E != NULL && E->p[n] > 0) st = sparse_add_to(c, &S->K, E);
+    pz_sparse_free(c, &E);
+    if (st) goto done;
     trip_free(c, &tK);
     if (md->rayleigh) {
-        cholmod_common cm;
-        cholmod_sparse vK, vM, *D;
-        double al[2] = {md->alpha, 0}, be[2] = {md->beta, 0};
-        int64_t nnz;
-        cm_start(c, &cm);
-        cm_view(S->K, &vK);
-        cm_view(S->M, &vM);
-        D = cholmod_l_add(&vM, &vK, al, be, 1, 1, &cm);
-        if (D == NULL) {
-            st = PZ_ERROR(c, cm.status == CHOLMOD_OUT_OF_MEMORY
-                                 ? PZ_ERR_NOMEM : PZ_ERR_NUMERIC,
-                          "cholmod_l_add failed (status %d)", cm.status);
-        } else {
-            nnz = ((int64_t *)D->p)[n];
-            st = pz_sparse_new(c, n, n, nnz, 1, &S->Dd);
-            if (!st) {
-                memcpy(S->Dd->p, D->p, (size_t)(n + 1) * sizeof(int64_t));
-                memcpy(S->Dd->i, D->i, (size_t)nnz * sizeof(int64_t));
-                memcpy(S->Dd->x, D->x, (size_t)nnz * sizeof(double));
-            }
-        }
-        cholmod_l_free_sparse(&D, &cm);
-        cholmod_l_finish(&cm);
-        st = cm_nomem(c, st);
+        st = sparse_axpby(c, md->alpha, S->M, md->beta, S->K, &S->Dd);
         if (st) goto done;
     }
     *out = S;
     S = NULL;
 done:
+    pz_free(c, cptr);
+    pz_free(c, cnode);
+    pz_free(c, cmark);
+    pz_sparse_free(c, &E);
     trip_free(c, &tK);
     trip_free(c, &tP);
     trip_free(c, &tA);
@@ -898,13 +1168,14 @@ done:
     pz_free(c, pbot);
     pz_free(c, active);
     pz_free(c, fixed);
+    pz_free(c, order);
+    pz_free(c, ocount);
     pz_free(c, lay);
     pz_free(c, kv);
     pz_free(c, pch);
     pz_free(c, eo);
-    pz_free(c, Kx);
     pz_free(c, Mx);
-    pz_sparse_free(c, &P);
+    pattern_free(c, &pat);
     fe_system_free(c, &S);
     return st;
 }

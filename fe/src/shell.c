@@ -213,108 +213,152 @@ typedef struct kern {
     double M[NDMAX][NDMAX];
     double kuv[FE_SHELL_MAXEL][NDMAX];
     double wnode[4];
+    double mnn[4][4];      /* integral of N_i N_j dA         */
+    double zf[FE_SHELL_MAXEL][2]; /* per electrode: sum of vsign e31 and
+                                     of vsign e31 z_c over its layers */
 } kern;
 
-/* Add w * (Bg' Cg Bg + gd * bd bd') and mass at one integration point.
- * Bg: 8 x nd generalized strain rows, bd: drilling row, N: shapes. */
-static void add_point(kern *k, double Bg[8][NDMAX], const double bd[NDMAX],
-                      const double *N, double w, double gd,
-                      const fe_shell_in *in)
+/* One integration point: shapes N, derivatives dx dy, and the transverse
+ * shear rows s[r][i][c] (r = 0: gamma_xz, 1: gamma_yz) on the DOFs
+ * c = 0 w, 1 theta_x, 2 theta_y of node i. */
+typedef struct gpt {
+    double N[4], dx[4], dy[4];
+    double s[2][4][3];
+} gpt;
+
+/* Add w * (Bg' Cg Bg + gd * bd bd') and the mass and coupling integrals
+ * at one point, node block by node block (upper blocks only; the caller
+ * mirrors).  Generalized strains of the DOFs of node j, with
+ * e_u = (dx, 0, dy) and e_v = (0, dy, dx) (Voigt xx yy xy):
+ *   u: eps = e_u;  v: eps = e_v;  theta_y: kappa = e_u (beta_x);
+ *   theta_x: kappa = -e_v (beta_y = -theta_x);  w, theta_x, theta_y:
+ *   gamma = s[.][j][c];  drilling row bd = (dy/2, -dx/2, N) on
+ *   (u, v, theta_z). */
+static void add_point(kern *k, const gpt *g, double w, double gd)
 {
-    int i, j, a, b, nd = k->nd;
-    double CB[8][NDMAX];
-    int nzr[NDMAX][8], nnz[NDMAX];
-    /* Bg is sparse (each DOF enters at most four of the eight strains):
-     * list the nonzero rows of each column, then
-     * CB = Cg Bg and K += w (Bg' CB + gd bd bd'), upper triangle mirrored */
-    for (j = 0; j < nd; j++) {
-        nnz[j] = 0;
-        for (a = 0; a < 8; a++)
-            if (Bg[a][j] != 0.0) nzr[j][nnz[j]++] = a;
-        for (a = 0; a < 8; a++) {
-            double s = 0;
-            for (b = 0; b < nnz[j]; b++)
-                s += k->Cg[a][nzr[j][b]] * Bg[nzr[j][b]][j];
-            CB[a][j] = s;
+    int i, j, r, q, nv = k->nv;
+    /* per node j: X e_u and X e_v for X = A, B (eps-kappa), B' (kappa-
+     * eps), D, and S s_c, all times w */
+    double XU[4][4][3], XV[4][4][3], SS[4][3][2];
+    for (j = 0; j < nv; j++) {
+        double dx = w * g->dx[j], dy = w * g->dy[j];
+        int blk;
+        for (blk = 0; blk < 4; blk++) {
+            int r0 = blk == 0 || blk == 1 ? 0 : 3;   /* row block   */
+            int c0 = blk == 0 || blk == 2 ? 0 : 3;   /* column block */
+            for (r = 0; r < 3; r++) {
+                const double *C = k->Cg[r0 + r] + c0;
+                XU[j][blk][r] = C[0] * dx + C[2] * dy;
+                XV[j][blk][r] = C[1] * dy + C[2] * dx;
+            }
+        }
+        for (q = 0; q < 3; q++)
+            for (r = 0; r < 2; r++)
+                SS[j][q][r] = w * (k->Cg[6 + r][6] * g->s[0][j][q] +
+                                   k->Cg[6 + r][7] * g->s[1][j][q]);
+    }
+    for (i = 0; i < nv; i++) {
+        double dxi = g->dx[i], dyi = g->dy[i];
+        double bdi[3] = {0.5 * dyi, -0.5 * dxi, g->N[i]};
+        for (j = i; j < nv; j++) {
+            double (*Kb)[NDMAX] = (double (*)[NDMAX])&k->K[6 * i][6 * j];
+            double bdj[3] = {0.5 * g->dy[j], -0.5 * g->dx[j], g->N[j]};
+            const double *AU = XU[j][0], *AV = XV[j][0];
+            const double *BU = XU[j][1], *BV = XV[j][1];
+            const double *TU = XU[j][2], *TV = XV[j][2];
+            const double *DU = XU[j][3], *DV = XV[j][3];
+            double wg = w * gd;
+            int a, b;
+            static const int dr[3] = {0, 1, 5};
+            /* e_u(i) . X = dx X0 + dy X2, e_v(i) . X = dy X1 + dx X2 */
+#define EU(X) (dxi * (X)[0] + dyi * (X)[2])
+#define EV(X) (dyi * (X)[1] + dxi * (X)[2])
+            Kb[0][0] += EU(AU);
+            Kb[0][1] += EU(AV);
+            Kb[1][0] += EV(AU);
+            Kb[1][1] += EV(AV);
+            Kb[0][4] += EU(BU);                 /* u_i, theta_y_j */
+            Kb[0][3] -= EU(BV);                 /* u_i, theta_x_j */
+            Kb[1][4] += EV(BU);
+            Kb[1][3] -= EV(BV);
+            Kb[4][0] += EU(TU);                 /* theta_y_i, u_j */
+            Kb[4][1] += EU(TV);
+            Kb[3][0] -= EV(TU);                 /* theta_x_i, u_j */
+            Kb[3][1] -= EV(TV);
+            Kb[4][4] += EU(DU);
+            Kb[4][3] -= EU(DV);
+            Kb[3][4] -= EV(DU);
+            Kb[3][3] += EV(DV);
+#undef EU
+#undef EV
+            for (a = 0; a < 3; a++)             /* transverse shear */
+                for (b = 0; b < 3; b++)
+                    Kb[2 + a][2 + b] += g->s[0][i][a] * SS[j][b][0] +
+                                        g->s[1][i][a] * SS[j][b][1];
+            for (a = 0; a < 3; a++)             /* drilling */
+                for (b = 0; b < 3; b++)
+                    Kb[dr[a]][dr[b]] += wg * bdi[a] * bdj[b];
+            k->mnn[i][j] += w * g->N[i] * g->N[j];
+        }
+        k->wnode[i] += w * g->N[i];
+    }
+    /* piezo coupling: vsign e31 (eps_x + eps_y + z_c (kappa_x + kappa_y)):
+     * u: dx, v: dy, theta_y: z_c dx, theta_x: -z_c dy */
+    for (q = 0; q < FE_SHELL_MAXEL; q++) {
+        double f0 = w * k->zf[q][0], f1 = w * k->zf[q][1];
+        if (f0 == 0 && f1 == 0) continue;
+        for (i = 0; i < nv; i++) {
+            k->kuv[q][6 * i + 0] += f0 * g->dx[i];
+            k->kuv[q][6 * i + 1] += f0 * g->dy[i];
+            k->kuv[q][6 * i + 4] += f1 * g->dx[i];
+            k->kuv[q][6 * i + 3] -= f1 * g->dy[i];
         }
     }
+}
+
+/* Mirror the upper blocks of K. */
+static void finish_kern(kern *k)
+{
+    int i, j, nd = k->nd;
     for (i = 0; i < nd; i++)
-        for (j = i; j < nd; j++) {
-            double s = 0;
-            for (a = 0; a < nnz[i]; a++) s += Bg[nzr[i][a]][i] * CB[nzr[i][a]][j];
-            s = w * (s + gd * bd[i] * bd[j]);
-            k->K[i][j] += s;
-            if (j != i) k->K[j][i] += s;
-        }
-    /* consistent mass with rotary inertia */
-    for (i = 0; i < k->nv; i++)
-        for (j = 0; j < k->nv; j++) {
-            double nn = w * N[i] * N[j];
-            int I = 6 * i, J = 6 * j;
-            k->M[I + 0][J + 0] += k->m0 * nn;
-            k->M[I + 1][J + 1] += k->m0 * nn;
-            k->M[I + 2][J + 2] += k->m0 * nn;
-            k->M[I + 0][J + 4] += k->m1 * nn;      /* u * beta_x = u th_y  */
-            k->M[I + 4][J + 0] += k->m1 * nn;
-            k->M[I + 1][J + 3] -= k->m1 * nn;      /* v * beta_y = -v th_x */
-            k->M[I + 3][J + 1] -= k->m1 * nn;
-            k->M[I + 3][J + 3] += k->m2 * nn;
-            k->M[I + 4][J + 4] += k->m2 * nn;
-            k->M[I + 5][J + 5] += k->m2 * nn;      /* drilling inertia    */
-        }
-    for (i = 0; i < k->nv; i++) k->wnode[i] += w * N[i];
-    /* piezo coupling of electroded layers: the enthalpy term
-     * vsign V e31 (eps_x + eps_y + z_c (kappa_x + kappa_y)) per area */
-    for (a = 0; a < in->nlayer; a++) {
-        const fe_layer *L = &in->layer[a];
-        double zc, f;
-        if (L->electrode < 0 || L->mat->type != FE_MAT_PIEZO) continue;
-        zc = 0.5 * (L->zb + L->zt);
-        f = w * L->vsign * L->mat->e31;
-        for (j = 0; j < nd; j++)
-            k->kuv[L->electrode][j] +=
-                f * (Bg[0][j] + Bg[1][j] + zc * (Bg[3][j] + Bg[4][j]));
-    }
+        for (j = 0; j < i; j++) k->K[i][j] = k->K[j][i];
 }
 
-/* Membrane, bending and drilling rows from shape derivatives dx, dy and
- * shapes N; the shear rows (6, 7) are set by the caller. */
-static void fill_rows(int nv, const double *N, const double *dx,
-                      const double *dy, double Bg[8][NDMAX],
-                      double bd[NDMAX])
+/* The consistent mass in global axes, directly: kinetic energy density
+ * m0 (u^2+v^2+w^2) + 2 m1 (u beta_x + v beta_y) + m2 (beta_x^2 + beta_y^2
+ * + theta_z^2) gives, per node pair with nn = integral N_i N_j dA and
+ * N = [n]x (n the unit top normal, global), the blocks
+ *   [m0 I, m1 N'; m1 N, m2 I] nn
+ * (the local u th_y = m1, v th_x = -m1 pattern is -[e3]x = [e3]x'), and
+ * the rigid links to the warped nodes, u_flat = u + h_i N theta, turn it
+ * into (N' = -N, N N = n n' - I)
+ *   tt = m0 I,  tr = (m0 h_j - m1) N,  rt = (m1 - m0 h_i) N,
+ *   rr = m2 I + (m0 h_i h_j - m1 (h_i + h_j)) (I - n n'),
+ * times nn; written in the caller's order (perm), column-major. */
+static void mass_global(const kern *k, const double *h, const double n[3],
+                        const int *perm, double *out)
 {
-    int i;
-    memset(Bg, 0, 8 * NDMAX * sizeof(double));
-    memset(bd, 0, NDMAX * sizeof(double));
-    for (i = 0; i < nv; i++) {
-        int u = 6 * i, v = u + 1, tx = u + 3, ty = u + 4, tz = u + 5;
-        Bg[0][u] = dx[i];                 /* eps_x = du/dx                */
-        Bg[1][v] = dy[i];                 /* eps_y = dv/dy                */
-        Bg[2][u] = dy[i];                 /* gamma_xy = du/dy + dv/dx     */
-        Bg[2][v] = dx[i];
-        Bg[3][ty] = dx[i];                /* kappa_x = d th_y / dx        */
-        Bg[4][tx] = -dy[i];               /* kappa_y = -d th_x / dy       */
-        Bg[5][ty] = dy[i];                /* kappa_xy = th_y,y - th_x,x   */
-        Bg[5][tx] = -dx[i];
-        bd[tz] = N[i];                    /* theta_z - (v,x - u,y)/2      */
-        bd[u] = 0.5 * dy[i];
-        bd[v] = -0.5 * dx[i];
-    }
-}
-
-/* Covariant transverse shear rows along the natural directions at a point:
- * e_a = w,a + beta . x,a for a = xi (or r) with shape values N and
- * natural derivatives dN, and geometric derivatives xa = (x,a, y,a). */
-static void cov_row(int nv, const double *N, const double *dN,
-                    const double xa[2], double row[NDMAX])
-{
-    int i;
-    memset(row, 0, NDMAX * sizeof(double));
-    for (i = 0; i < nv; i++) {
-        row[6 * i + 2] = dN[i];                  /* w,a                   */
-        row[6 * i + 4] = N[i] * xa[0];           /* beta_x x,a = th_y x,a */
-        row[6 * i + 3] = -N[i] * xa[1];          /* beta_y y,a = -th_x y,a */
-    }
+    int i, j, a, b, nd = k->nd, nv = k->nv;
+    double Nx[3][3] = {{0, -n[2], n[1]}, {n[2], 0, -n[0]},
+                       {-n[1], n[0], 0}};
+    memset(out, 0, (size_t)nd * (size_t)nd * sizeof(double));
+    for (i = 0; i < nv; i++)
+        for (j = 0; j < nv; j++) {
+            double nn = i <= j ? k->mnn[i][j] : k->mnn[j][i];
+            double tt = k->m0 * nn, tr = (k->m0 * h[j] - k->m1) * nn;
+            double rt = (k->m1 - k->m0 * h[i]) * nn, rr = k->m2 * nn;
+            double rq = (k->m0 * h[i] * h[j] - k->m1 * (h[i] + h[j])) * nn;
+            int I0 = 6 * perm[i], J0 = 6 * perm[j];
+            for (a = 0; a < 3; a++)
+                for (b = 0; b < 3; b++) {
+                    double id = a == b ? 1.0 : 0.0;
+                    out[(I0 + a) + (size_t)nd * (J0 + b)] = tt * id;
+                    out[(I0 + a) + (size_t)nd * (J0 + 3 + b)] = tr * Nx[a][b];
+                    out[(I0 + 3 + a) + (size_t)nd * (J0 + b)] = rt * Nx[a][b];
+                    out[(I0 + 3 + a) + (size_t)nd * (J0 + 3 + b)] =
+                        rr * id + (rq == 0 ? 0.0 : rq * (id - n[a] * n[b]));
+                }
+        }
 }
 
 static const double QXI[4] = {-1, 1, 1, -1}, QETA[4] = {-1, -1, 1, 1};
@@ -341,20 +385,36 @@ static void geo_der(const kern *k, const double *dN, double xa[2])
     }
 }
 
-static void quad_cov(const kern *k, double xi, double eta, int dir,
-                     double row[NDMAX])
+/* Covariant transverse shear e_a = w,a + beta . x,a along a natural
+ * direction at a point (shapes N, natural derivatives dN): its
+ * coefficients on w, theta_x, theta_y of each node (beta_x = theta_y,
+ * beta_y = -theta_x). */
+static void cov_row(const kern *k, const double *N, const double *dN,
+                    double row[4][3])
 {
-    double N[4], dxi[4], deta[4], xa[2];
-    quad_shape(xi, eta, N, dxi, deta);
-    geo_der(k, dir == 0 ? dxi : deta, xa);
-    cov_row(4, N, dir == 0 ? dxi : deta, xa, row);
+    double xa[2];
+    int i;
+    geo_der(k, dN, xa);
+    for (i = 0; i < k->nv; i++) {
+        row[i][0] = dN[i];
+        row[i][1] = -N[i] * xa[1];
+        row[i][2] = N[i] * xa[0];
+    }
 }
 
-static void quad_integrate(kern *k, const fe_shell_in *in, double gd)
+static void quad_cov(const kern *k, double xi, double eta, int dir,
+                     double row[4][3])
+{
+    double N[4], dxi[4], deta[4];
+    quad_shape(xi, eta, N, dxi, deta);
+    cov_row(k, N, dir == 0 ? dxi : deta, row);
+}
+
+static void quad_integrate(kern *k, double gd)
 {
     const double g = 1.0 / sqrt(3.0);
-    double rA[NDMAX], rC[NDMAX], rB[NDMAX], rD[NDMAX];
-    int p, j;
+    double rA[4][3], rC[4][3], rB[4][3], rD[4][3];
+    int p, i, c;
     /* Dvorkin-Bathe tying points: e_xi at A (0,-1), C (0,1); e_eta at
      * D (-1,0), B (1,0) */
     quad_cov(k, 0, -1, 0, rA);
@@ -363,10 +423,9 @@ static void quad_integrate(kern *k, const fe_shell_in *in, double gd)
     quad_cov(k, 1, 0, 1, rB);
     for (p = 0; p < 4; p++) {
         double xi = QXI[p] * g, eta = QETA[p] * g;
-        double N[4], dxi[4], deta[4], xx[2], xe[2], det, ij[2][2];
-        double dx[4], dy[4], Bg[8][NDMAX], bd[NDMAX];
-        int i;
-        quad_shape(xi, eta, N, dxi, deta);
+        double dxi[4], deta[4], xx[2], xe[2], det, ij[2][2];
+        gpt G;
+        quad_shape(xi, eta, G.N, dxi, deta);
         geo_der(k, dxi, xx);
         geo_der(k, deta, xe);
         det = xx[0] * xe[1] - xx[1] * xe[0];
@@ -376,44 +435,46 @@ static void quad_integrate(kern *k, const fe_shell_in *in, double gd)
         ij[1][0] = -xe[0] / det;
         ij[1][1] = xx[0] / det;
         for (i = 0; i < 4; i++) {
-            dx[i] = ij[0][0] * dxi[i] + ij[0][1] * deta[i];
-            dy[i] = ij[1][0] * dxi[i] + ij[1][1] * deta[i];
+            G.dx[i] = ij[0][0] * dxi[i] + ij[0][1] * deta[i];
+            G.dy[i] = ij[1][0] * dxi[i] + ij[1][1] * deta[i];
+            for (c = 0; c < 3; c++) {
+                double exi = 0.5 * (1 - eta) * rA[i][c] +
+                             0.5 * (1 + eta) * rC[i][c];
+                double eet = 0.5 * (1 - xi) * rD[i][c] +
+                             0.5 * (1 + xi) * rB[i][c];
+                G.s[0][i][c] = ij[0][0] * exi + ij[0][1] * eet;
+                G.s[1][i][c] = ij[1][0] * exi + ij[1][1] * eet;
+            }
         }
-        fill_rows(4, N, dx, dy, Bg, bd);
-        for (j = 0; j < k->nd; j++) {
-            double exi = 0.5 * (1 - eta) * rA[j] + 0.5 * (1 + eta) * rC[j];
-            double eet = 0.5 * (1 - xi) * rD[j] + 0.5 * (1 + xi) * rB[j];
-            Bg[6][j] = ij[0][0] * exi + ij[0][1] * eet;   /* gamma_xz */
-            Bg[7][j] = ij[1][0] * exi + ij[1][1] * eet;   /* gamma_yz */
-        }
-        add_point(k, Bg, bd, N, det, gd, in);
+        add_point(k, &G, det, gd);
     }
 }
 
 static void tri_cov(const kern *k, double r, double s, int dir,
-                    double row[NDMAX])
+                    double row[4][3])
 {
     double N[3] = {1 - r - s, r, s};
-    double dr[3] = {-1, 1, 0}, ds[3] = {-1, 0, 1}, xa[2];
-    geo_der(k, dir == 0 ? dr : ds, xa);
-    cov_row(3, N, dir == 0 ? dr : ds, xa, row);
+    double dr[3] = {-1, 1, 0}, ds[3] = {-1, 0, 1};
+    cov_row(k, N, dir == 0 ? dr : ds, row);
 }
 
-static void tri_integrate(kern *k, const fe_shell_in *in, double gd)
+static void tri_integrate(kern *k, double gd)
 {
     static const double pr[3] = {1.0 / 6, 2.0 / 3, 1.0 / 6};
     static const double ps[3] = {1.0 / 6, 1.0 / 6, 2.0 / 3};
-    double r1[NDMAX], s2[NDMAX], r3[NDMAX], s3[NDMAX], cc[NDMAX];
+    double r1[4][3], s2[4][3], r3[4][3], s3[4][3], cc[4][3];
     double dr[3] = {-1, 1, 0}, ds[3] = {-1, 0, 1}, xr[2], xs[2], det;
     double ij[2][2], dx[3], dy[3];
-    int p, i, j;
+    int p, i, c;
     /* MITC3 tying: e_rt at (1/2, 0), e_st at (0, 1/2), both at (1/2, 1/2);
      * c = e_rt(3) - e_rt(1) - e_st(3) + e_st(2) */
     tri_cov(k, 0.5, 0, 0, r1);
     tri_cov(k, 0, 0.5, 1, s2);
     tri_cov(k, 0.5, 0.5, 0, r3);
     tri_cov(k, 0.5, 0.5, 1, s3);
-    for (j = 0; j < k->nd; j++) cc[j] = r3[j] - r1[j] - s3[j] + s2[j];
+    for (i = 0; i < 3; i++)
+        for (c = 0; c < 3; c++)
+            cc[i][c] = r3[i][c] - r1[i][c] - s3[i][c] + s2[i][c];
     geo_der(k, dr, xr);
     geo_der(k, ds, xs);
     det = xr[0] * xs[1] - xr[1] * xs[0];
@@ -426,16 +487,21 @@ static void tri_integrate(kern *k, const fe_shell_in *in, double gd)
         dy[i] = ij[1][0] * dr[i] + ij[1][1] * ds[i];
     }
     for (p = 0; p < 3; p++) {
-        double N[3] = {1 - pr[p] - ps[p], pr[p], ps[p]};
-        double Bg[8][NDMAX], bd[NDMAX];
-        fill_rows(3, N, dx, dy, Bg, bd);
-        for (j = 0; j < k->nd; j++) {
-            double ert = r1[j] + cc[j] * ps[p];   /* e_rt(1) + c s */
-            double est = s2[j] - cc[j] * pr[p];   /* e_st(2) - c r */
-            Bg[6][j] = ij[0][0] * ert + ij[0][1] * est;
-            Bg[7][j] = ij[1][0] * ert + ij[1][1] * est;
+        gpt G;
+        G.N[0] = 1 - pr[p] - ps[p];
+        G.N[1] = pr[p];
+        G.N[2] = ps[p];
+        for (i = 0; i < 3; i++) {
+            G.dx[i] = dx[i];
+            G.dy[i] = dy[i];
+            for (c = 0; c < 3; c++) {
+                double ert = r1[i][c] + cc[i][c] * ps[p]; /* e_rt(1) + c s */
+                double est = s2[i][c] - cc[i][c] * pr[p]; /* e_st(2) - c r */
+                G.s[0][i][c] = ij[0][0] * ert + ij[0][1] * est;
+                G.s[1][i][c] = ij[1][0] * ert + ij[1][1] * est;
+            }
         }
-        add_point(k, Bg, bd, N, det / 6.0, gd, in);
+        add_point(k, &G, det / 6.0, gd);
     }
 }
 
@@ -462,48 +528,45 @@ static void warp_apply(int nv, int nd, const double *h,
     }
 }
 
-/* Global block (i,j) of T' A T: R' A_ij R for each 3x3 block; store in the
- * caller's order (perm) as column-major out. */
+/* Global block (i,j) of T' A T: R' A_ij R for each 3x3 block of the
+ * upper block triangle (A symmetric), mirrored; stored in the caller's
+ * order (perm) as column-major out. */
 static void to_global(int nv, int nd, double A[NDMAX][NDMAX],
                       double R[3][3], const int *perm, double *out)
 {
     int bi, bj, a, b, q;
     for (bi = 0; bi < 2 * nv; bi++)
-        for (bj = 0; bj < 2 * nv; bj++) {
+        for (bj = bi; bj < 2 * nv; bj++) {
             double t[3][3], g[3][3];
-            int I = 3 * bi, J = 3 * bj;
-            double d0 = A[I][J];
-            if (A[I][J + 1] == 0 && A[I][J + 2] == 0 && A[I + 1][J] == 0 &&
-                A[I + 1][J + 2] == 0 && A[I + 2][J] == 0 &&
-                A[I + 2][J + 1] == 0 && A[I + 1][J + 1] == d0 &&
-                A[I + 2][J + 2] == d0) {
+            int I0 = 3 * bi, J0 = 3 * bj;
+            int gi0 = 6 * perm[bi / 2] + 3 * (bi % 2);
+            int gj0 = 6 * perm[bj / 2] + 3 * (bj % 2);
+            double d0 = A[I0][J0];
+            if (A[I0][J0 + 1] == 0 && A[I0][J0 + 2] == 0 &&
+                A[I0 + 1][J0] == 0 && A[I0 + 1][J0 + 2] == 0 &&
+                A[I0 + 2][J0] == 0 && A[I0 + 2][J0 + 1] == 0 &&
+                A[I0 + 1][J0 + 1] == d0 && A[I0 + 2][J0 + 2] == d0) {
                 /* a multiple of the identity (most mass blocks, zero
                  * blocks): R' (d I) R = d I */
                 for (a = 0; a < 3; a++)
+                    for (b = 0; b < 3; b++) g[a][b] = a == b ? d0 : 0.0;
+            } else {
+                for (a = 0; a < 3; a++)          /* t = A_ij R */
+                    for (b = 0; b < 3; b++)
+                        t[a][b] = A[I0 + a][J0] * R[0][b] +
+                                  A[I0 + a][J0 + 1] * R[1][b] +
+                                  A[I0 + a][J0 + 2] * R[2][b];
+                for (a = 0; a < 3; a++)          /* g = R' t */
                     for (b = 0; b < 3; b++) {
-                        int gi = 6 * perm[bi / 2] + 3 * (bi % 2) + a;
-                        int gj = 6 * perm[bj / 2] + 3 * (bj % 2) + b;
-                        out[gi + (size_t)nd * gj] = a == b ? d0 : 0.0;
+                        double s = 0;
+                        for (q = 0; q < 3; q++) s += R[q][a] * t[q][b];
+                        g[a][b] = s;
                     }
-                continue;
             }
-            for (a = 0; a < 3; a++)          /* t = A_ij R */
-                for (b = 0; b < 3; b++) {
-                    double s = 0;
-                    for (q = 0; q < 3; q++) s += A[I + a][J + q] * R[q][b];
-                    t[a][b] = s;
-                }
-            for (a = 0; a < 3; a++)          /* g = R' t */
-                for (b = 0; b < 3; b++) {
-                    double s = 0;
-                    for (q = 0; q < 3; q++) s += R[q][a] * t[q][b];
-                    g[a][b] = s;
-                }
             for (a = 0; a < 3; a++)
                 for (b = 0; b < 3; b++) {
-                    int gi = 6 * perm[bi / 2] + 3 * (bi % 2) + a;
-                    int gj = 6 * perm[bj / 2] + 3 * (bj % 2) + b;
-                    out[gi + (size_t)nd * gj] = g[a][b];
+                    out[(gi0 + a) + (size_t)nd * (gj0 + b)] = g[a][b];
+                    out[(gj0 + b) + (size_t)nd * (gi0 + a)] = g[a][b];
                 }
         }
 }
@@ -611,8 +674,17 @@ int fe_shell_element(pz_ctx *c, const fe_shell_in *in, fe_shell_out *out)
     kp->m1 = mm[1];
     kp->m2 = mm[2];
     gd = in->drill * A[8];             /* Hughes-Brezzi gamma = alpha A66 */
-    if (nv == 4) quad_integrate(kp, in, gd);
-    else tri_integrate(kp, in, gd);
+    for (a = 0; a < in->nlayer; a++) {      /* piezo coupling factors */
+        const fe_layer *L = &in->layer[a];
+        double f;
+        if (L->electrode < 0 || L->mat->type != FE_MAT_PIEZO) continue;
+        f = L->vsign * L->mat->e31;
+        kp->zf[L->electrode][0] += f;
+        kp->zf[L->electrode][1] += f * 0.5 * (L->zb + L->zt);
+    }
+    if (nv == 4) quad_integrate(kp, gd);
+    else tri_integrate(kp, gd);
+    finish_kern(kp);
     /* electrode capacitances (blocked): eps33* A / h */
     memset(out->cap, 0, sizeof(out->cap));
     for (a = 0; a < in->nlayer; a++) {
@@ -622,10 +694,9 @@ int fe_shell_element(pz_ctx *c, const fe_shell_in *in, fe_shell_out *out)
     }
     /* rigid links to the warped nodes, then to global axes */
     warp_apply(nv, nd, h, kp->K);
-    warp_apply(nv, nd, h, kp->M);
     out->ndof = nd;
     to_global(nv, nd, kp->K, R, perm, out->K);
-    to_global(nv, nd, kp->M, R, perm, out->M);
+    mass_global(kp, h, e3, perm, out->M);
     for (a = 0; a < FE_SHELL_MAXEL; a++) {
         double v[NDMAX];
         memset(out->kuv[a], 0, sizeof(out->kuv[a]));
