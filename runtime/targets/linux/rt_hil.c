@@ -63,6 +63,8 @@ typedef struct rt_hil_shm {
                                    (atomic: the plant writes, the
                                    controller reads)                        */
     int64_t ctrl_ns;            /* the controller's latest wake (ns, atomic) */
+    int64_t req, ack;           /* pause mode: a late controller asks, the
+                                   plant answers once its base is final    */
     int64_t seen_ns;            /* the plant's latest wake (CLOCK_MONOTONIC
                                    ns, atomic)                              */
     int done;
@@ -271,12 +273,18 @@ static void rt_hil_plant(int fd, const rt_hil_cfg *cfg, rt_plant *p,
             /* pause mode: a controller that has not woken for 2 T is
              * frozen: the time stands still until it wakes (at most 1 s) */
             double now = rt_mono(), give_up = now + 1.0;
-            if (now - (double)__atomic_load_n(&sh->ctrl_ns, __ATOMIC_ACQUIRE)
-                      * 1e-9 > 2.0 * T) {
+            if (__atomic_load_n(&sh->req, __ATOMIC_ACQUIRE)
+                == __atomic_load_n(&sh->ack, __ATOMIC_RELAXED)
+                && now - (double)__atomic_load_n(&sh->ctrl_ns,
+                                                 __ATOMIC_ACQUIRE) * 1e-9
+                   > 2.0 * T) {
                 long lag;
                 while (now - (double)__atomic_load_n(&sh->ctrl_ns,
                                                      __ATOMIC_ACQUIRE) * 1e-9
-                       > 2.0 * T && now < give_up) {
+                       > 2.0 * T
+                       && __atomic_load_n(&sh->req, __ATOMIC_ACQUIRE)
+                          == __atomic_load_n(&sh->ack, __ATOMIC_RELAXED)
+                       && now < give_up) {
                     usleep(50);
                     now = rt_mono();
                     /* alive meanwhile (a waiting read must not take the
@@ -297,6 +305,9 @@ static void rt_hil_plant(int fd, const rt_hil_cfg *cfg, rt_plant *p,
                 __atomic_store_n(&sh->seen_ns, (int64_t)(now * 1e9),
                                  __ATOMIC_RELEASE);
             }
+            /* the base is final for this tick: answer a late controller */
+            __atomic_store_n(&sh->ack, __atomic_load_n(&sh->req,
+                             __ATOMIC_ACQUIRE), __ATOMIC_RELEASE);
         }
         /* the latest tick whose time has come: a wake a period or more
          * late advances through the ticks it slept over, unsent */
@@ -689,13 +700,13 @@ int rt_hil_run(pz_ctx *c, const rt_hil_cfg *cfg, rt_plant *p,
         __atomic_store_n(&sh->ctrl_ns, (int64_t)(wake * 1e9),
                          __ATOMIC_RELEASE);
         if (cfg->pause && wake - d >= cfg->T) {
-            /* pause mode, a late wake: was the machine frozen (the plant
-             * too: it moves the time base when it wakes) or only this
-             * process?  Wait (up to 5 T) until the plant has woken after
-             * this deadline, then take the time base it has set. */
-            double give_up = wake + 5.0 * cfg->T;
-            while ((double)__atomic_load_n(&sh->seen_ns, __ATOMIC_ACQUIRE)
-                   * 1e-9 < d + 0.5 * cfg->T && rt_mono() < give_up)
+            /* pause mode, a late wake: the plant moves the time base when
+             * it was frozen too, or when it waited for this process; ask
+             * it and wait (up to 1 s) for its answer, then take the base */
+            double give_up = wake + 1.0;
+            int64_t rq = __atomic_add_fetch(&sh->req, 1, __ATOMIC_ACQ_REL);
+            while (__atomic_load_n(&sh->ack, __ATOMIC_ACQUIRE) < rq
+                   && rt_mono() < give_up)
                 usleep(50);
             tb = t0 + (double)__atomic_load_n(&sh->shift, __ATOMIC_ACQUIRE)
                       * cfg->T;
