@@ -117,7 +117,7 @@ mval() {   # file dotted.key
             if (p == want) { gsub(/"/, "", v); print v; exit }
         }' "$1"
 }
-g3() { awk -v x="$1" 'BEGIN { if (x == "") print "-"; else if (x !~ /^[-+]?[0-9.]/) print x; else printf "%.3g", x }'; }
+g3() { awk -v x="$1" 'BEGIN { if (x == "") print "-"; else if (x !~ /^[-+]?[.]?[0-9]/) print x; else printf "%.3g", x }'; }
 f6() { awk -v x="$1" 'BEGIN { if (x == "") print "-"; else printf "%.6f", x }'; }
 
 # value of a top-level key, or of key under a top-level section
