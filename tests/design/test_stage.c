@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "core/case.h"
+#include "core/hash.h"
 #include "core/mm.h"
 #include "core/pipeline.h"
 #include "core/stage.h"
@@ -306,10 +307,93 @@ static void test_stage_truth_check(void **state)
     pz_ctx_clear(c);
 }
 
+/* a feedthrough D between the chosen channels (issue 5, item 2) through
+ * the stage: reduce/D.mtx(S2L, A2R) = 5e-4 (the manifest's hash renewed,
+ * so that core verifies the folder), then design/ has the held-input
+ * augmentation recorded: nx_plant 7 = 6 + 1, partition.estimator [0, 7],
+ * feedthrough {held_input: true, nx_model: 6, held_input_states: [6, 7]},
+ * nx_ctrl 13, and Cy.mtx = [C D] of the channels (1 x 7, last entry D). */
+static void test_stage_feedthrough(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    const char *dir = pz_test_tmpdir("stage_feedthrough");
+    char out[1024], path[1200], hex[PZ_HASH_HEX], *text = NULL, *line,
+         *rest, *nt = NULL;
+    size_t len = 0;
+    uint64_t h, bytes;
+    pz_mat *D = NULL, *Cy = NULL;
+    pz_stage_in *in = NULL;
+    const pz_ynode *n;
+    int st, ran = 0;
+    static const char *const case_held =
+        "design:\n"
+        "  T: 1.0e-3\n"
+        "  actuators: [A2R]\n"
+        "  sensors: [S2L]\n"
+        "  frequencies: [9.573, 23.333, 31.439]\n"
+        "  truth_check: warn\n"
+        "  plots: false\n";
+    snprintf(out, sizeof(out), "%s/out", dir);
+    copy_reduce(c, out);
+    snprintf(path, sizeof(path), "%s/reduce/D.mtx", out);
+    assert_int_equal(pz_mm_read_dense(c, path, &D), PZ_OK);
+    PZ_AT(D, 1, 4) = 5e-4;             /* S2L (row 2), A2R (column 5) */
+    assert_int_equal(pz_mm_write_dense(c, path, D, NULL), PZ_OK);
+    assert_int_equal(pz_hash_file(c, path, &h, &bytes), PZ_OK);
+    pz_hash_hex(h, hex);
+    snprintf(path, sizeof(path), "%s/reduce/manifest.yaml", out);
+    assert_int_equal(pz_read_file(c, path, &text, &len), PZ_OK);
+    line = strstr(text, "\n  D.mtx: {");
+    assert_non_null(line);
+    rest = strchr(line + 1, '\n');
+    assert_non_null(rest);
+    nt = pz_asprintf(c, "%.*s\n  D.mtx: {xxh3: \"%s\", bytes: %llu}%s",
+                     (int)(line - text), text, hex,
+                     (unsigned long long)bytes, rest);
+    assert_non_null(nt);
+    assert_int_equal(pz_write_file(c, path, nt, strlen(nt)), PZ_OK);
+    st = run_case(c, dir, case_held, NULL, 0, &ran);
+    if (st < 0) print_error("%d: %s\n", st, c->msg);
+    assert_true(st >= 0);
+    assert_int_equal(ran, 1);
+    assert_int_equal(pz_stage_open(c, out, "design", &in), PZ_OK);
+    n = pz_stage_in_data(in, "nx_plant");
+    assert_non_null(n);
+    assert_string_equal(n->str, "7");
+    n = pz_stage_in_data(in, "nx_ctrl");
+    assert_string_equal(n->str, "13");
+    n = pz_stage_in_data(in, "partition.estimator");
+    assert_string_equal(n->vals[1]->str, "7");
+    n = pz_stage_in_data(in, "feedthrough.held_input");
+    assert_non_null(n);
+    assert_string_equal(n->str, "true");
+    n = pz_stage_in_data(in, "feedthrough.nx_model");
+    assert_string_equal(n->str, "6");
+    n = pz_stage_in_data(in, "feedthrough.held_input_states");
+    assert_string_equal(n->vals[0]->str, "6");
+    assert_string_equal(n->vals[1]->str, "7");
+    n = pz_stage_in_data(in, "tones");
+    assert_string_equal(pz_ymap_get(n->vals[0], "states")->vals[0]->str,
+                        "7");
+    snprintf(path, sizeof(path), "%s/design/Cy.mtx", out);
+    assert_int_equal(pz_mm_read_dense(c, path, &Cy), PZ_OK);
+    assert_int_equal(Cy->m, 1);
+    assert_int_equal(Cy->n, 7);
+    assert_true(PZ_AT(Cy, 0, 6) == 5e-4);
+    pz_stage_in_free(c, &in);
+    pz_mat_free(c, &D);
+    pz_mat_free(c, &Cy);
+    pz_free(c, text);
+    pz_free(c, nt);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_stage_paper, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_stage_feedthrough,
+                                        pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_stage_truth_check,
                                         pz_test_ctx_setup,
