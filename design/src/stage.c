@@ -614,6 +614,28 @@ static int dsn_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     o.sensors = sens;
     o.freq_hz = freqs;
     o.ntones = nfreq;
+    /* the tones against the sample time here, where the case file's
+     * positions are known (dsn_intmodel_new checks them again, for
+     * callers of the library, without positions) */
+    if (o.T > 0.0) {
+        const pz_ynode *fl = pz_case_node(cs, "design.frequencies");
+        for (i = 0; i < nfreq; i++) {
+            char tw[256];
+            if (!(freqs[i] >= 0.5 / o.T)) continue;
+            if (fl != NULL && fl->kind == PZ_Y_SEQ && i < fl->n)
+                pz_ynode_where(cs->doc, fl->vals[i], where, sizeof(where));
+            else
+                pz_case_where(cs, "design.frequencies", where,
+                              sizeof(where));
+            pz_case_where(cs, "design.T", tw, sizeof(tw));
+            st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: design.frequencies[%d] = %g "
+                          "Hz is at or above the Nyquist frequency %g Hz of "
+                          "design.T = %g s (%s): a shorter sample time, or "
+                          "drop the tone", where, i, freqs[i], 0.5 / o.T,
+                          o.T, tw);
+            goto done;
+        }
+    }
     if (pz_case_node(cs, "design.multiplicity") != NULL) {
         TRY(pz_case_reals(c, cs, "design.multiplicity", &multd, &nmult));
         pz_case_where(cs, "design.multiplicity", where, sizeof(where));
