@@ -263,6 +263,14 @@ R="$OUT/report.md"
         echo "  (a higher-gain controller, which is what spills over).  This is why"
         echo "  the rotation form is the default and the only one codegen accepts."
     fi
+    if [ ! -f "$OUT/e2/FAILED" ] && [ ! -f "$OUT/e3/FAILED" ] && command -v python3 >/dev/null; then
+        echo
+        echo "## Per tone and point: why e3 does or does not beat e2 (runtime/paper/why.py)"
+        echo
+        echo '```'
+        python3 "$HERE/why.py" "$OUT/e2" "$OUT/e3" || echo "(why.py failed)"
+        echo '```'
+    fi
     PART="$OUT/base/reduce/participation.yaml"
     if [ -f "$PART" ]; then
         echo
