@@ -16,8 +16,10 @@
  * from getrusage(RUSAGE_CHILDREN).  Peak memory: what the context counted
  * (every fe and CHOLMOD allocation) from the start of the assembly, the
  * mesh included; and the process's maximum resident set.
- * Usage: bench_fe [max_dof] [--funnel SRC_DIR max_dof]; markdown tables on
- * stdout.
+ * Usage: bench_fe [max_dof] [--funnel SRC_DIR max_dof] [--lc LC1,LC2,..]
+ * [--msh FILE] (max_dof 0: no cones; --lc: the funnel's element sizes
+ * instead of the default sequence; --msh: assemble the funnel case on a
+ * ready mesh of funnel.geo instead, no gmsh); markdown tables on stdout.
  */
 #include <math.h>
 #include <stdio.h>
@@ -171,7 +173,8 @@ static int bench_cones(double maxdof)
 
 /* The funnel case at element size lc: mesh with gmsh (timed apart), then
  * assemble.  Returns the DOF count (0 on failure). */
-static int bench_funnel_one(const char *src, double lc, const char *tmp)
+static int bench_funnel_one(const char *src, double lc, const char *msh,
+                            const char *tmp)
 {
     pz_ctx c;
     pz_registry *reg = NULL;
@@ -179,7 +182,7 @@ static int bench_funnel_one(const char *src, double lc, const char *tmp)
     fe_case_model *cm = NULL;
     fe_mesh *mesh = NULL;
     fe_system *S = NULL;
-    char path[4096], ov[128];
+    char path[4096], ov[4200];
     const char *ovs[1];
     double g0, g1, gc0, gc1, t0, t1, c0, c1;
     int st, n = 0;
@@ -187,7 +190,8 @@ static int bench_funnel_one(const char *src, double lc, const char *tmp)
     pz_ctx_init(&c);
     pz_suitesparse_install(&c);
     snprintf(path, sizeof path, "%s/meshes/funnel/funnel.yaml", src);
-    snprintf(ov, sizeof ov, "geometry.lc=%.6g", lc);
+    if (msh != NULL) snprintf(ov, sizeof ov, "mesh=%s", msh);
+    else snprintf(ov, sizeof ov, "geometry.lc=%.6g", lc);
     ovs[0] = ov;
     st = pz_registry_new(&c, &reg);
     if (!st) st = pz_registry_add(&c, reg, "fe", fe_keys, fe_nkeys);
@@ -215,9 +219,11 @@ static int bench_funnel_one(const char *src, double lc, const char *tmp)
             nt3 += mesh->etype[i] == FE_TRI3;
         }
         n = S->n;
-        printf("| %.4g | %d | %ld | %ld / %ld | %.1f (%.1f CPU) | %.3f | "
+        if (msh != NULL) printf("| %s ", msh);
+        else printf("| %.4g ", lc);
+        printf("| %d | %ld | %ld / %ld | %.1f (%.1f CPU) | %.3f | "
                "%.3f | %.3g | %.3g | %lld | %.0f | %.0f |\n",
-               lc, S->n, S->nelem, nq, nt3, g1 - g0, gc1 - gc0, c1 - c0,
+               S->n, S->nelem, nq, nt3, g1 - g0, gc1 - gc0, c1 - c0,
                t1 - t0, (double)S->nelem / (c1 - c0),
                (double)S->nelem / (t1 - t0), (long long)S->K->p[S->n],
                (double)c.peak_bytes / 1048576.0, maxrss_mb());
@@ -233,14 +239,24 @@ static int bench_funnel_one(const char *src, double lc, const char *tmp)
     return n;
 }
 
-static int bench_funnel(const char *src, double maxdof)
+static int bench_funnel(const char *src, double maxdof, const char *lclist,
+                        const char *msh)
 {
-    /* the default lc = 0.03 gives 19138 DOFs, DOFs ~ lc^-2: refined
-     * until the first mesh of at least maxdof */
-    static const double lcs[] = {0.03, 0.02, 0.014, 0.01, 0.007, 0.005,
-                                 0.004, 0.0035, 0.003};
+    /* the default lc = 0.03 gives 19138 DOFs, 0.0042 about 5.1e5 (DOFs ~
+     * lc^-1.85: the patches and mounts have their own sizes): refined
+     * until the first mesh of at least maxdof, or the sizes of --lc */
+    double lcs[16] = {0.03, 0.02, 0.014, 0.01, 0.007, 0.005, 0.0035,
+                      0.0028, 0.0024};
+    size_t nlc = 9, k;
     char tmp[] = "/tmp/bench_fe_XXXXXX";
-    size_t k;
+    if (lclist != NULL) {
+        const char *p = lclist;
+        char *end;
+        for (nlc = 0; nlc < 16 && *p; p = *end ? end + 1 : end) {
+            lcs[nlc++] = strtod(p, &end);
+            if (end == p) return 1;
+        }
+    }
     if (mkdtemp(tmp) == NULL) { perror("mkdtemp"); return 1; }
     printf("### The funnel (meshes/funnel/funnel.yaml meshed by gmsh at "
            "geometry.lc)\n\n");
@@ -249,8 +265,9 @@ static int bench_funnel(const char *src, double maxdof)
            "elements/s CPU | elements/s wall | nnz(K) | peak memory [MB] | "
            "max RSS [MB] |\n");
     printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
-    for (k = 0; k < sizeof lcs / sizeof lcs[0]; k++) {
-        int n = bench_funnel_one(src, lcs[k], tmp);
+    if (msh != NULL) nlc = 1;
+    for (k = 0; k < nlc; k++) {
+        int n = bench_funnel_one(src, lcs[k], msh, tmp);
         if (n == 0) { rmdir(tmp); return 1; }
         if (n >= maxdof) break;
     }
@@ -261,11 +278,25 @@ static int bench_funnel(const char *src, double maxdof)
 
 int main(int argc, char **argv)
 {
-    double maxdof = argc > 1 ? atof(argv[1]) : 1e6;
+    double maxdof = argc > 1 ? atof(argv[1]) : 1e6, fmax = 0;
+    const char *src = NULL, *lcl = NULL, *msh = NULL;
     int k;
-    if (bench_cones(maxdof)) return 1;
-    for (k = 2; k + 2 < argc + 1; k++)
-        if (strcmp(argv[k], "--funnel") == 0 && k + 2 < argc)
-            return bench_funnel(argv[k + 1], atof(argv[k + 2]));
+    for (k = 2; k < argc; k++) {
+        if (strcmp(argv[k], "--funnel") == 0 && k + 2 < argc) {
+            src = argv[k + 1];
+            fmax = atof(argv[k + 2]);
+            k += 2;
+        } else if (strcmp(argv[k], "--lc") == 0 && k + 1 < argc) {
+            lcl = argv[++k];
+        } else if (strcmp(argv[k], "--msh") == 0 && k + 1 < argc) {
+            msh = argv[++k];
+        } else {
+            fprintf(stderr, "usage: bench_fe [max_dof] [--funnel SRC_DIR "
+                    "max_dof] [--lc LC1,LC2,...] [--msh FILE]\n");
+            return 2;
+        }
+    }
+    if (maxdof > 0 && bench_cones(maxdof)) return 1;
+    if (src != NULL) return bench_funnel(src, fmax, lcl, msh);
     return 0;
 }

@@ -1044,10 +1044,19 @@ int fe_assemble(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
                 if (nz == NULL) st = PZ_ERR_NOMEM;
                 for (q = 0; q < n && !st; q++)
                     if (kv[q] != 0.0) nz[nnz++] = q;
-                for (b = 0; b < nnz && !st; b++)
-                    for (a = b; a < nnz && !st; a++)
-                        st = trip_add(c, &tK, nz[a], nz[b],
-                                      kv[nz[a]] * kv[nz[b]] / cap);
+                /* into the pattern (the channel's clique is in it):
+                 * rows nz[a] ascending, one walk down each column */
+                for (b = 0; b < nnz && !st; b++) {
+                    int64_t ptr = P->p[nz[b]], end = P->p[nz[b] + 1];
+                    for (a = b; a < nnz && !st; a++) {
+                        double v = kv[nz[a]] * kv[nz[b]] / cap;
+                        while (ptr < end && P->i[ptr] < nz[a]) ptr++;
+                        if (ptr < end && P->i[ptr] == nz[a])
+                            Kx[ptr] += v;
+                        else
+                            st = trip_add(c, &tK, nz[a], nz[b], v);
+                    }
+                }
                 pz_free(c, nz);
             }
             for (q = 0; q < n; q++) kv[q] = 0;
