@@ -9,8 +9,10 @@
  * funnel.yaml (laminated sections: GFRP wall, 24 + 6 PZT patches as offset
  * layers, channels, mounts) meshed by gmsh from funnel.geo at a sequence of
  * element sizes (geometry.lc, passed with -setnumber like the fe stage
- * does) up to MAXDOF; gmsh's meshing (and reading the .msh) is timed
- * apart and kept out of the assembly rate.
+ * does: 0.03 ... 0.0042, 1.9e4 ... 5.1e5 DOFs), then, until MAXDOF, the
+ * finest mesh split by gmsh (-refine: each quad into four; rows "split
+ * N x"); gmsh's meshing or splitting (and reading the .msh) is timed apart
+ * and kept out of the assembly rate.
  * Times: CPU time of this process (CLOCK_PROCESS_CPUTIME_ID; the machine
  * is shared, so this is the primary number) and wall time; gmsh's CPU
  * from getrusage(RUSAGE_CHILDREN).  Peak memory: what the context counted
@@ -174,7 +176,8 @@ static int bench_cones(double maxdof)
 /* The funnel case at element size lc: mesh with gmsh (timed apart), then
  * assemble.  Returns the DOF count (0 on failure). */
 static int bench_funnel_one(const char *src, double lc, const char *msh,
-                            const char *tmp)
+                            const char *label, double mesh_wall,
+                            double mesh_cpu, const char *tmp)
 {
     pz_ctx c;
     pz_registry *reg = NULL;
@@ -219,8 +222,13 @@ static int bench_funnel_one(const char *src, double lc, const char *msh,
             nt3 += mesh->etype[i] == FE_TRI3;
         }
         n = S->n;
-        if (msh != NULL) printf("| %s ", msh);
+        if (label != NULL) printf("| %s ", label);
+        else if (msh != NULL) printf("| %s ", msh);
         else printf("| %.4g ", lc);
+        if (label != NULL) {        /* meshed by the caller */
+            g1 += mesh_wall;
+            gc1 += mesh_cpu;
+        }
         printf("| %d | %ld | %ld / %ld | %.1f (%.1f CPU) | %.3f | "
                "%.3f | %.3g | %.3g | %lld | %.0f | %.0f |\n",
                S->n, S->nelem, nq, nt3, g1 - g0, gc1 - gc0, c1 - c0,
@@ -234,21 +242,22 @@ static int bench_funnel_one(const char *src, double lc, const char *msh,
     fe_case_model_free(&c, &cm);
     pz_case_free(&c, &cs);
     pz_registry_free(&c, &reg);
-    snprintf(path, sizeof path, "%s/mesh.msh", tmp);
-    unlink(path);
     return n;
 }
 
 static int bench_funnel(const char *src, double maxdof, const char *lclist,
                         const char *msh)
 {
-    /* the default lc = 0.03 gives 19138 DOFs, 0.0042 about 5.1e5 (DOFs ~
-     * lc^-1.85: the patches and mounts have their own sizes): refined
-     * until the first mesh of at least maxdof, or the sizes of --lc */
-    double lcs[16] = {0.03, 0.02, 0.014, 0.01, 0.007, 0.005, 0.0035,
-                      0.0028, 0.0024};
-    size_t nlc = 9, k;
-    char tmp[] = "/tmp/bench_fe_XXXXXX";
+    /* the default lc = 0.03 gives 19138 DOFs, 0.0042 5.1e5 (DOFs ~
+     * lc^-1.85: the patches and mounts have their own sizes; meshing
+     * 0.0042 takes gmsh 135 s of CPU, mostly the Blossom recombination, so
+     * the finer sizes are made by splitting): refined until the first mesh
+     * of at least maxdof, or the sizes of --lc */
+    double lcs[16] = {0.03, 0.02, 0.014, 0.01, 0.007, 0.0042};
+    size_t nlc = 6, k;
+    char tmp[] = "/tmp/bench_fe_XXXXXX", path[4200];
+    int n = 0, nref = 0;
+    double gwall = 0, gcpu = 0;
     if (lclist != NULL) {
         const char *p = lclist;
         char *end;
@@ -267,13 +276,47 @@ static int bench_funnel(const char *src, double maxdof, const char *lclist,
     printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     if (msh != NULL) nlc = 1;
     for (k = 0; k < nlc; k++) {
-        int n = bench_funnel_one(src, lcs[k], msh, tmp);
-        if (n == 0) { rmdir(tmp); return 1; }
+        n = bench_funnel_one(src, lcs[k], msh, NULL, 0, 0, tmp);
+        if (n == 0) goto fail;
         if (n >= maxdof) break;
     }
+    /* beyond the sizes: gmsh splits the finest mesh (-refine: every quad
+     * into four, new nodes on the edges) until maxdof */
+    while (msh == NULL && n > 0 && n < maxdof) {
+        char cmd[8300], from[4096], to[4096], label[64];
+        double w0, c0, w1, c1;
+        snprintf(from, sizeof from, "%s/mesh.msh", tmp);
+        snprintf(to, sizeof to, "%s/mesh_r.msh", tmp);
+        snprintf(cmd, sizeof cmd, "gmsh %s -refine -format msh41 -nt 1 -o %s "
+                 ">%s/refine.log 2>&1", from, to, tmp);
+        w0 = now();
+        c0 = child_cpu();
+        if (system(cmd) != 0 || rename(to, from) != 0) {
+            fprintf(stderr, "bench_fe: %s failed\n", cmd);
+            goto fail;
+        }
+        c1 = child_cpu();
+        w1 = now();
+        nref++;
+        snprintf(label, sizeof label, "%.4g, split %d x", lcs[k < nlc ? k : nlc - 1],
+                 nref);
+        n = bench_funnel_one(src, 0, from, label, w1 - w0 + gwall, c1 - c0 + gcpu,
+                             tmp);
+        gwall += w1 - w0;
+        gcpu += c1 - c0;
+    }
+    snprintf(path, sizeof path, "%s/mesh.msh", tmp);
+    unlink(path);
+    snprintf(path, sizeof path, "%s/refine.log", tmp);
+    unlink(path);
     rmdir(tmp);
     printf("\n");
     return 0;
+fail:
+    snprintf(path, sizeof path, "%s/mesh.msh", tmp);
+    unlink(path);
+    rmdir(tmp);
+    return 1;
 }
 
 int main(int argc, char **argv)
