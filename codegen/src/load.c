@@ -169,24 +169,41 @@ int cg_inputs_load(pz_ctx *c, const char *ddir, const char *rdir,
                       " manifest data.sensors", path);
         goto done;
     }
-    if ((st = pz_mat_new(c, sens->n, Cr->n, &in->C)))
-        goto done;
-    for (k = 0; k < sens->n; k++) {
-        const char *nm = sens->vals[k]->str;
-        int row = -1;
-        for (j = 0; j < outs->n; j++) {
-            const char *o = outs->vals[j]->str;
-            size_t ln = strlen(nm);
-            if (o && !strncmp(o, nm, ln) && (o[ln] == ' ' || o[ln] == '\0'))
-                row = j;
-        }
-        if (row < 0 || row >= Cr->m) {
-            st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: sensor '%s' of the design is "
-                          "not among data.outputs", path, nm ? nm : "?");
+    if (pz_ymap_get(pz_ymap_get(dm->root, "files"), "Cy.mtx") != NULL) {
+        /* the design's own measurement matrix of its sensors (written by
+         * the design stage: [C D] over the plant state augmented with the
+         * held input u[k-1] when reduce's D is nonzero, docs/design.md)
+         * takes the place of reduce's rows */
+        if ((st = read_mat(c, ddir, "Cy", &in->C)))
+            goto done;
+        if (in->C->m != sens->n || in->C->n != in->Phi->m) {
+            st = PZ_ERROR(c, PZ_ERR_INPUT, "%s/Cy.mtx: %dx%d, expected %d "
+                          "sensors (data.sensors) by the %d plant states of "
+                          "Phi.mtx", ddir, in->C->m, in->C->n, sens->n,
+                          in->Phi->m);
             goto done;
         }
-        for (j = 0; j < Cr->n; j++)
-            PZ_AT(in->C, k, j) = PZ_AT(Cr, row, j);
+    } else {
+        if ((st = pz_mat_new(c, sens->n, Cr->n, &in->C)))
+            goto done;
+        for (k = 0; k < sens->n; k++) {
+            const char *nm = sens->vals[k]->str;
+            int row = -1;
+            for (j = 0; j < outs->n; j++) {
+                const char *o = outs->vals[j]->str;
+                size_t ln = strlen(nm);
+                if (o && !strncmp(o, nm, ln) && (o[ln] == ' ' || o[ln] == '\0'))
+                    row = j;
+            }
+            if (row < 0 || row >= Cr->m) {
+                st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: sensor '%s' of the design "
+                              "is not among data.outputs", path,
+                              nm ? nm : "?");
+                goto done;
+            }
+            for (j = 0; j < Cr->n; j++)
+                PZ_AT(in->C, k, j) = PZ_AT(Cr, row, j);
+        }
     }
     if ((st = names_of(c, pz_ynode_at(data, "inputs"), in->Bc->n, &in->ynames))
         || (st = names_of(c, pz_ynode_at(data, "outputs"), in->Cc->m, &in->unames)))

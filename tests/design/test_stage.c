@@ -381,6 +381,48 @@ static void test_stage_feedthrough(void **state)
     assert_int_equal(Cy->n, 7);
     assert_true(PZ_AT(Cy, 0, 6) == 5e-4);
     pz_stage_in_free(c, &in);
+    /* ... and codegen (fixed 32/32, its plant's C from design/Cy.mtx) and
+     * sim (the truth model with its own D, sampled before the write) take
+     * the augmented design: both run, and the loop with the truth model is
+     * stable and rejects the tones at the feedback sensor */
+    {
+        static const char *const more =
+            "codegen: {numeric: fixed, coef_bits: 32, state_bits: 32,\n"
+            "          prefix: held}\n"
+            "hardware:\n"
+            "  adc: {range: [-10, 10], bits: 16, noise_rms: 1.0e-3}\n"
+            "  disturbance: {amplitude_max: 1.0}\n"
+            "sim: {duration: 14, control_on: 3, plots: false,\n"
+            "      excitation: [{sine: 9.573, amplitude: 0.1}]}\n";
+        char args[4096], res[65536], *cat = NULL, *mt = NULL;
+        size_t mlen = 0;
+        const char *r;
+        double rho = 2.0, ratio = 2.0;
+        cat = pz_asprintf(c, "mesh: plate.msh\n%s%s", case_held, more);
+        assert_non_null(cat);
+        snprintf(path, sizeof(path), "%s/synthetic.yaml", dir);
+        pz_test_write(path, cat);
+        snprintf(args, sizeof(args), "codegen %s -o %s", path, out);
+        if (pz_test_run_cli("", args, res, sizeof res) != 0)
+            fail_msg("codegen of the held-input design: %s", res);
+        snprintf(args, sizeof(args), "sim %s -o %s", path, out);
+        if (pz_test_run_cli("", args, res, sizeof res) != 0)
+            fail_msg("sim of the held-input design: %s", res);
+        snprintf(path, sizeof(path), "%s/sim/metrics.yaml", out);
+        assert_int_equal(pz_read_file(c, path, &mt, &mlen), PZ_OK);
+        r = strstr(mt, "spectral_radius: ");
+        assert_non_null(r);
+        rho = strtod(r + strlen("spectral_radius: "), NULL);
+        r = strstr(mt, "amplitude_ratio: ");
+        assert_non_null(r);
+        ratio = strtod(r + strlen("amplitude_ratio: "), NULL);
+        print_message("held-input design through codegen and sim: truth "
+                      "radius %.6f, amplitude ratio %.3g\n", rho, ratio);
+        assert_true(rho < 1.0);
+        assert_true(ratio < 0.2);
+        pz_free(c, cat);
+        pz_free(c, mt);
+    }
     pz_mat_free(c, &D);
     pz_mat_free(c, &Cy);
     pz_free(c, text);
