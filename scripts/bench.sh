@@ -42,6 +42,14 @@ if command -v ccx >/dev/null; then PIEZOSHELL=$BUILD/bin/piezoshell step fe-calc
 # reduce: our Lanczos vs scipy eigsh on the same K, M
 if [ "$quick" = 1 ]; then step reduce "$py" bench/reduce/bench.py --build "$BUILD" --dof 20000 --k 20
 else step reduce "$py" bench/reduce/bench.py --build "$BUILD" --dof 100000 --k 20 50; fi
+# ... and on the funnel refined by fe (issue 4 names it): about 1e5 DOF at
+# lc 0.010 (quick: 2.6e4 at lc 0.02); table in bench/reduce/funnel.md
+if [ "$quick" = 1 ]; then funnel_lc=0.02; else funnel_lc=0.010; fi
+fdir=$(mktemp -d)
+if step reduce-funnel-fe "$BUILD/bin/piezoshell" -q fe meshes/funnel/funnel.yaml --set geometry.lc=$funnel_lc -o "$fdir"; then
+  step reduce-funnel "$py" bench/reduce/bench.py --build "$BUILD" --K "$fdir/fe/K.mtx" --M "$fdir/fe/M.mtx" --k 20 50 --out bench/reduce/funnel.md
+fi
+rm -rf "$fdir"
 # design: DARE vs scipy solve_discrete_are
 step design "$py" bench/design/run.py "$BUILD"
 # codegen: instructions per step of the funnel's order-8 and order-12
