@@ -336,16 +336,16 @@ static void test_patch(void **state)
  * tractions), whose work-equivalent nodal loads are m_a * integral N_i dA
  * on the rotation DOFs (beta_x = theta_y, beta_y = -theta_x).
  *
- * - MITC3 (Lee & Bathe 2004, Comput. Struct. 82, 945-962, sec. 4.1: the
- *   element passes the membrane, bending and shear patch tests): the
- *   boundary nodes of the distorted MacNeal-Harder patch, triangulated
- *   both ways, carry the field, the interior nodes carry the couple's
- *   loads and reproduce the field to round-off.
+ * - MITC3 (Lee & Bathe 2004, Comput. Struct. 82, 945-962, report that
+ *   it passes the patch tests): the boundary nodes of the distorted
+ *   MacNeal-Harder patch, triangulated both ways, carry the field, the
+ *   interior nodes carry the couple's loads and reproduce the field to
+ *   round-off.
  * - MITC4: its assumed shear (Dvorkin & Bathe 1984; Bathe & Dvorkin 1985,
  *   IJNME 21, 367-383) is the rotated Raviart-Thomas interpolation of
  *   grad w + beta, so a constant gamma is reproduced exactly in every
- *   element, distorted or not (asserted here as the exact energy
- *   gamma' S gamma A and the polarized cross terms), and the transverse
+ *   element, distorted or not (asserted here as every element's exact
+ *   energy gamma' S gamma A), and the transverse
  *   force equation is consistent on the distorted patch: with the
  *   rotations given everywhere and w on the boundary, the interior w is
  *   exact without any load.  The full body-couple test, however, holds
