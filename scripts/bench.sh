@@ -34,7 +34,7 @@ cat "$fe_tab" >>"$log"
 if grep -q '^|' "$fe_tab" && grep -q '<!-- bench_fe: begin' bench/fe/results.md; then
   awk -v tab="$fe_tab" -v when="$(date -u '+%Y-%m-%d %H:%M UTC'), load average $(cut -d' ' -f1-3 /proc/loadavg), \`scripts/bench.sh\` with \`bench_fe $fe_args\`" '
     /<!-- bench_fe: begin/ { print; print ""; print "Measured " when ":"; print "";
-                             while ((getline l < tab) > 0) print l; skip = 1; next }
+                             while ((getline l < tab) > 0) print l; print ""; skip = 1; next }
     /<!-- bench_fe: end/   { skip = 0 }
     !skip' bench/fe/results.md >bench/fe/results.md.new && mv bench/fe/results.md.new bench/fe/results.md
 fi
