@@ -50,4 +50,37 @@ static inline cg_inputs *cg_test_load(pz_ctx *c, int which)
     return in;
 }
 
+/* The plant file of the closed-loop harness (cl_harness.c reads it):
+ * sizes and T, Phi, Gamma, Eps, C row-major, the hardware line with the
+ * disturbance amplitude w (the harness drives w / ntones per tone), and
+ * the tone frequencies. */
+static inline void cg_test_write_plant(const cg_inputs *in, const cg_hw *hw,
+                                       double w, const char *path)
+{
+    FILE *f = fopen(path, "w");
+    const cg_plant *p = &in->p;
+    int np = p->Phi->m, i, j, k;
+    assert_non_null(f);
+    fprintf(f, "%d %d %d %d %.17g\n", np, p->Gamma->n, p->C->m, p->Eps->n,
+            in->d.T);
+    for (i = 0; i < np; i++)
+        for (j = 0; j < np; j++)
+            fprintf(f, "%.17g\n", PZ_AT(p->Phi, i, j));
+    for (i = 0; i < np; i++)
+        for (j = 0; j < p->Gamma->n; j++)
+            fprintf(f, "%.17g\n", PZ_AT(p->Gamma, i, j));
+    for (i = 0; i < np; i++)
+        for (j = 0; j < p->Eps->n; j++)
+            fprintf(f, "%.17g\n", PZ_AT(p->Eps, i, j));
+    for (i = 0; i < p->C->m; i++)
+        for (j = 0; j < np; j++)
+            fprintf(f, "%.17g\n", PZ_AT(p->C, i, j));
+    fprintf(f, "%.17g %.17g %.17g %.17g %.17g %d %d %.17g %d\n", hw->y_fs,
+            hw->u_fs, hw->amp_gain, hw->amp_limit, hw->noise_rms,
+            hw->adc_bits, hw->dac_bits, w, in->d.ntones);
+    for (k = 0; k < in->d.ntones; k++)
+        fprintf(f, "%.17g\n", in->freq_hz[k]);
+    fclose(f);
+}
+
 #endif /* CG_TEST_H */

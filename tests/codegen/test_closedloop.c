@@ -36,34 +36,6 @@ typedef struct result {
     unsigned long status;
 } result;
 
-static void write_plant(const cg_inputs *in, const cg_hw *hw, const char *path)
-{
-    FILE *f = fopen(path, "w");
-    const cg_plant *p = &in->p;
-    int np = p->Phi->m, i, j, k;
-    assert_non_null(f);
-    fprintf(f, "%d %d %d %d %.17g\n", np, p->Gamma->n, p->C->m, p->Eps->n,
-            in->d.T);
-    for (i = 0; i < np; i++)
-        for (j = 0; j < np; j++)
-            fprintf(f, "%.17g\n", PZ_AT(p->Phi, i, j));
-    for (i = 0; i < np; i++)
-        for (j = 0; j < p->Gamma->n; j++)
-            fprintf(f, "%.17g\n", PZ_AT(p->Gamma, i, j));
-    for (i = 0; i < np; i++)
-        for (j = 0; j < p->Eps->n; j++)
-            fprintf(f, "%.17g\n", PZ_AT(p->Eps, i, j));
-    for (i = 0; i < p->C->m; i++)
-        for (j = 0; j < np; j++)
-            fprintf(f, "%.17g\n", PZ_AT(p->C, i, j));
-    fprintf(f, "%.17g %.17g %.17g %.17g %.17g %d %d %.17g %d\n", hw->y_fs,
-            hw->u_fs, hw->amp_gain, hw->amp_limit, hw->noise_rms,
-            hw->adc_bits, hw->dac_bits, hw->w_max, in->d.ntones);
-    for (k = 0; k < in->d.ntones; k++)
-        fprintf(f, "%.17g\n", in->freq_hz[k]);
-    fclose(f);
-}
-
 static void run_harness_args(const char *dir, const char *plant, int mode,
                              const char *extra, result *res)
 {
@@ -129,7 +101,7 @@ static void closed_loop(pz_ctx *c, int which)
         cg_impl_free(c, &im);
     }
     snprintf(plant, sizeof plant, "%s/plant.txt", dirs[0]);
-    write_plant(in, &hw, plant);
+    cg_test_write_plant(in, &hw, hw.w_max, plant);
     run_harness(dirs[0], plant, 0, &ol);
     print_message("%s open loop: tone 1 %.4g V, broadband %.4g V\n",
                   CG_TEST_NAMES[which], ol.tone[0], ol.broad);
@@ -242,7 +214,7 @@ static void test_antiwindup(void **state)
         cg_impl_free(c, &im);
     }
     snprintf(plant, sizeof plant, "%s/plant.txt", dirs[0]);
-    write_plant(in, &hwp, plant);
+    cg_test_write_plant(in, &hwp, hwp.w_max, plant);
     run_harness_args(dirs[0], plant, 0, "10 10 1 5 7 3", &ol);
     for (v = 0; v < 2; v++) {
         run_harness_args(dirs[v], plant, 1, "10 10 1 5 7 3", &cl[v]);

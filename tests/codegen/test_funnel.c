@@ -204,36 +204,6 @@ static int group_setup(void **state)
                     + g_hw.noise_rms + g_hw.w_max + g_exc) ? 0 : -1;
 }
 
-static void write_plant(const cg_inputs *in, const cg_hw *hw, double wsum,
-                        const char *path)
-{
-    FILE *f = fopen(path, "w");
-    const cg_plant *p = &in->p;
-    int np = p->Phi->m, i, j, k;
-    assert_non_null(f);
-    fprintf(f, "%d %d %d %d %.17g\n", np, p->Gamma->n, p->C->m, p->Eps->n,
-            in->d.T);
-    for (i = 0; i < np; i++)
-        for (j = 0; j < np; j++)
-            fprintf(f, "%.17g\n", PZ_AT(p->Phi, i, j));
-    for (i = 0; i < np; i++)
-        for (j = 0; j < p->Gamma->n; j++)
-            fprintf(f, "%.17g\n", PZ_AT(p->Gamma, i, j));
-    for (i = 0; i < np; i++)
-        for (j = 0; j < p->Eps->n; j++)
-            fprintf(f, "%.17g\n", PZ_AT(p->Eps, i, j));
-    for (i = 0; i < p->C->m; i++)
-        for (j = 0; j < np; j++)
-            fprintf(f, "%.17g\n", PZ_AT(p->C, i, j));
-    /* the harness drives (wsum / ntones) per tone */
-    fprintf(f, "%.17g %.17g %.17g %.17g %.17g %d %d %.17g %d\n", hw->y_fs,
-            hw->u_fs, hw->amp_gain, hw->amp_limit, hw->noise_rms,
-            hw->adc_bits, hw->dac_bits, wsum, in->d.ntones);
-    for (k = 0; k < in->d.ntones; k++)
-        fprintf(f, "%.17g\n", in->freq_hz[k]);
-    fclose(f);
-}
-
 /* compile the harness against dir/ctrl, run it, parse its report */
 static void run_harness(const char *dir, const char *plant, int mode,
                         result *res)
@@ -607,7 +577,7 @@ static void funnel(pz_ctx *c, const fdesign *fd)
 
     /* closed loop with the double design plant */
     snprintf(plant, sizeof plant, "%s/plant.txt", dirs[0]);
-    write_plant(in, &g_hw, g_exc * in->d.ntones, plant);
+    cg_test_write_plant(in, &g_hw, g_exc * in->d.ntones, plant);
     run_harness(dirs[0], plant, 0, &ol);
     assert_int_equal(ol.nt, fd->ntones);
     for (v = 0; v <= NVAR; v++) {
