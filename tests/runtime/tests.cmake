@@ -13,6 +13,11 @@ if(TARGET pz_codegen)
   get_target_property(_rt_cg_stage pz_codegen PZ_PROVIDES_STAGE)
   if(_rt_dsn_stage AND _rt_cg_stage)
     list(APPEND PZ_UNITS_runtime paper)
+    # funnel: the nominal case on the funnel through the whole command
+    # (fe ... sim, gmsh), ~10 s
+    if(TARGET pz_fe AND TARGET pz_reduce)
+      list(APPEND PZ_UNITS_runtime funnel)
+    endif()
   endif()
   set(PZ_EXTRA_runtime_gen ${CMAKE_CURRENT_SOURCE_DIR}/support/rt_refctrl.c)
 endif()
