@@ -302,7 +302,8 @@ int dsn_design_run(pz_ctx *c, const dsn_model *m, const dsn_options *o,
     }
     /* (2.3)-(2.5) */
     if ((st = dsn_intmodel_new(c, o->form, o->freq_hz, o->mult, o->ntones,
-                               o->T, d->ny, o->im_rtol, &d->im)) != PZ_OK)
+                               o->T, d->ny, o->im_rtol, o->freq_where,
+                               o->T_where, &d->im)) != PZ_OK)
         goto done;
     /* (2.7) */
     if ((st = dsn_design_model(c, d->Phi, d->Gamma, d->Cy, d->im, &d->Phi_d,

@@ -102,16 +102,21 @@ done:
 
 int dsn_intmodel_new(pz_ctx *c, dsn_im_form form, const double *freq_hz,
                      const int *mult, int ntones, double T, int ny,
-                     double freq_rtol, dsn_intmodel **imp)
+                     double freq_rtol, const char *const *where,
+                     const char *T_where, dsn_intmodel **imp)
 {
+    /* "<position>: " of tone i / of T in the messages, when known */
+#define AT(i) (where != NULL ? where[i] : ""), (where != NULL ? ": " : "")
+#define AT_T (T_where != NULL ? " (" : ""), (T_where != NULL ? T_where : ""), \
+             (T_where != NULL ? ")" : "")
     dsn_intmodel *im = NULL;
     int st = PZ_OK, i, j, k, o, s = 0, deg, nb = 0, worst = -1;
     double nyq, worst_rel = 0.0;
     *imp = NULL;
     if (freq_rtol <= 0.0) freq_rtol = 1e-6;
     if (!(T > 0.0) || !isfinite(T))
-        return PZ_ERROR(c, PZ_ERR_INPUT, "design.T = %g s: the sample time "
-                        "must be > 0 and finite", T);
+        return PZ_ERROR(c, PZ_ERR_INPUT, "design.T = %g s%s%s%s: the sample "
+                        "time must be > 0 and finite", T, AT_T);
     if (ntones < 1)
         return PZ_ERROR(c, PZ_ERR_INPUT, "design.frequencies: at least one "
                         "design frequency is needed");
@@ -121,19 +126,22 @@ int dsn_intmodel_new(pz_ctx *c, dsn_im_form form, const double *freq_hz,
     nyq = 0.5 / T;
     for (i = 0; i < ntones; i++) {
         if (!(freq_hz[i] > 0.0) || !isfinite(freq_hz[i]))
-            return PZ_ERROR(c, PZ_ERR_INPUT, "design.frequencies[%d] = %g Hz:"
-                            " a design frequency must be > 0", i, freq_hz[i]);
+            return PZ_ERROR(c, PZ_ERR_INPUT, "%s%sdesign.frequencies[%d] = "
+                            "%g Hz: a design frequency must be > 0", AT(i), i,
+                            freq_hz[i]);
         if (freq_hz[i] >= nyq)
-            return PZ_ERROR(c, PZ_ERR_INPUT, "design.frequencies[%d] = %g Hz "
-                            "is at or above the Nyquist frequency %g Hz of "
-                            "design.T = %g s", i, freq_hz[i], nyq, T);
+            return PZ_ERROR(c, PZ_ERR_INPUT, "%s%sdesign.frequencies[%d] = "
+                            "%g Hz is at or above the Nyquist frequency %g Hz "
+                            "of design.T = %g s%s%s%s: a shorter sample time, "
+                            "or drop the tone", AT(i), i, freq_hz[i], nyq, T,
+                            AT_T);
         for (j = 0; j < i; j++)
             if (freq_hz[j] == freq_hz[i])
-                return PZ_ERROR(c, PZ_ERR_INPUT, "design.frequencies[%d] = %g "
-                                "Hz repeats design.frequencies[%d]: the design"
-                                " model would be uncontrollable; give a "
+                return PZ_ERROR(c, PZ_ERR_INPUT, "%s%sdesign.frequencies[%d] = "
+                                "%g Hz repeats design.frequencies[%d]: the "
+                                "design model would be uncontrollable; give a "
                                 "repeated tone once with design.multiplicity",
-                                i, freq_hz[i], j);
+                                AT(i), i, freq_hz[i], j);
         if (mult != NULL && (mult[i] < 1 || mult[i] > 8))
             return PZ_ERROR(c, PZ_ERR_INPUT, "design.multiplicity[%d] = %d: "
                             "must be 1..8", i, mult[i]);
@@ -240,6 +248,8 @@ int dsn_intmodel_new(pz_ctx *c, dsn_im_form form, const double *freq_hz,
 done:
     dsn_intmodel_free(c, &im);
     return st;
+#undef AT
+#undef AT_T
 }
 
 int dsn_design_model(pz_ctx *c, const pz_mat *Phi, const pz_mat *Gamma,

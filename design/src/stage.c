@@ -20,6 +20,9 @@
 #include "design/design.h"
 #include "design/truth.h"
 
+/* room for one "file:line:col" or "--set ..." position */
+enum { DSN_WHERE_LEN = 256 };
+
 #define INF HUGE_VAL
 
 const pz_keydef dsn_keys[] = {
@@ -599,7 +602,9 @@ static int dsn_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
            *rvv = NULL;
     int *mult = NULL, nfreq = 0, nmult = 0, st = PZ_OK, rst = PZ_OK, i, q,
         plots = 1;
-    char where[256], qtext[64], rtext[64], qwtext[64], rvtext[64];
+    char where[256], qtext[64], rtext[64], qwtext[64], rvtext[64],
+         twhere[DSN_WHERE_LEN], *fwhere = NULL;
+    const char **fwp = NULL;
     pz_ynode *man, *an = NULL, *tones = NULL, *x = NULL;
     memset(&ins, 0, sizeof(ins));
     memset(&outs, 0, sizeof(outs));
@@ -614,27 +619,24 @@ static int dsn_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     o.sensors = sens;
     o.freq_hz = freqs;
     o.ntones = nfreq;
-    /* the tones against the sample time here, where the case file's
-     * positions are known (dsn_intmodel_new checks them again, for
-     * callers of the library, without positions) */
-    if (o.T > 0.0) {
+    /* the positions of the tones and of T in the case file, for the
+     * internal model's messages (dsn_intmodel_new) */
+    {
         const pz_ynode *fl = pz_case_node(cs, "design.frequencies");
+        fwhere = (char *)pz_malloc(c, (size_t)nfreq + 1, DSN_WHERE_LEN);
+        fwp = (const char **)pz_malloc(c, (size_t)nfreq + 1, sizeof *fwp);
+        if (fwhere == NULL || fwp == NULL) { st = PZ_ERR_NOMEM; goto done; }
         for (i = 0; i < nfreq; i++) {
-            char tw[256];
-            if (!(freqs[i] >= 0.5 / o.T)) continue;
+            char *pw = fwhere + (size_t)i * DSN_WHERE_LEN;
             if (fl != NULL && fl->kind == PZ_Y_SEQ && i < fl->n)
-                pz_ynode_where(cs->doc, fl->vals[i], where, sizeof(where));
+                pz_ynode_where(cs->doc, fl->vals[i], pw, DSN_WHERE_LEN);
             else
-                pz_case_where(cs, "design.frequencies", where,
-                              sizeof(where));
-            pz_case_where(cs, "design.T", tw, sizeof(tw));
-            st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: design.frequencies[%d] = %g "
-                          "Hz is at or above the Nyquist frequency %g Hz of "
-                          "design.T = %g s (%s): a shorter sample time, or "
-                          "drop the tone", where, i, freqs[i], 0.5 / o.T,
-                          o.T, tw);
-            goto done;
+                pz_case_where(cs, "design.frequencies", pw, DSN_WHERE_LEN);
+            fwp[i] = pw;
         }
+        pz_case_where(cs, "design.T", twhere, sizeof(twhere));
+        o.freq_where = fwp;
+        o.T_where = twhere;
     }
     if (pz_case_node(cs, "design.multiplicity") != NULL) {
         TRY(pz_case_reals(c, cs, "design.multiplicity", &multd, &nmult));
@@ -857,6 +859,7 @@ done:
     chan_free(c, &ins);
     chan_free(c, &outs);
     pz_free(c, acts); pz_free(c, sens); pz_free(c, freqs); pz_free(c, multd);
+    pz_free(c, fwhere); pz_free(c, fwp);
     pz_free(c, mult); pz_free(c, qv); pz_free(c, rv); pz_free(c, qwv);
     pz_free(c, rvv);
     return st;

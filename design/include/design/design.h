@@ -54,6 +54,9 @@ typedef struct dsn_options {
     const char *const *sensors;
     int nsens;
     const double *freq_hz;            /* design tones, Hz                    */
+    const char *const *freq_where;    /* their positions for messages
+                                         ("case.yaml:7:17"), or NULL         */
+    const char *T_where;              /* the position of T, or NULL          */
     const int *mult;                  /* multiplicities (NULL: all 1)        */
     int ntones;
     dsn_im_form form;                 /* rotation (default) or companion    */

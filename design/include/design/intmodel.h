@@ -70,10 +70,14 @@ typedef struct dsn_intmodel {
  * that rate: use the rotation form).  Allocates *im (dsn_intmodel_free).
  * Returns PZ_OK; PZ_ERR_INPUT for T <= 0, no tones, a tone <= 0 Hz or at or
  * above Nyquist, a repeated tone (use design.multiplicity), a multiplicity
- * < 1, ny < 1; PZ_ERR_NUMERIC; PZ_ERR_NOMEM. */
+ * < 1, ny < 1; PZ_ERR_NUMERIC; PZ_ERR_NOMEM.  where (NULL, or one string
+ * per tone) and T_where (NULL or a string) are the positions of the tones
+ * and of T in the caller's input ("case.yaml:7:17"), put into the messages
+ * about them. */
 int dsn_intmodel_new(pz_ctx *c, dsn_im_form form, const double *freq_hz,
                      const int *mult, int ntones, double T, int ny,
-                     double freq_rtol, dsn_intmodel **im);
+                     double freq_rtol, const char *const *where,
+                     const char *T_where, dsn_intmodel **im);
 void dsn_intmodel_free(pz_ctx *c, dsn_intmodel **im);
 
 /* Design model (2.7): Phi_d = [Phi 0; Gamma_a C Phi_a], Gamma_d = [Gamma; 0]
