@@ -451,6 +451,30 @@ char *pz_stage_path(pz_ctx *c, const pz_stage_writer *w, const char *name)
     return pz_asprintf(c, "%s/%s", w->tmp, name);
 }
 
+int pz_stage_write_dense(pz_ctx *c, const pz_stage_writer *w,
+                         const char *name, const pz_mat *A,
+                         const char *comment)
+{
+    char *p = pz_stage_path(c, w, name);
+    int st;
+    if (p == NULL) return PZ_ERR_NOMEM;
+    st = pz_mm_write_dense(c, p, A, comment);
+    pz_free(c, p);
+    return st;
+}
+
+int pz_stage_write_sparse(pz_ctx *c, const pz_stage_writer *w,
+                          const char *name, const pz_sparse *A,
+                          const char *comment)
+{
+    char *p = pz_stage_path(c, w, name);
+    int st;
+    if (p == NULL) return PZ_ERR_NOMEM;
+    st = pz_mm_write_sparse(c, p, A, comment);
+    pz_free(c, p);
+    return st;
+}
+
 pz_ynode *pz_stage_manifest(pz_stage_writer *w) { return w->manifest; }
 
 void pz_stage_abort(pz_ctx *c, pz_stage_writer **w)

@@ -377,16 +377,6 @@ done:
 
 /* ---- writing design/ -------------------------------------------------- */
 
-static int write_mat(pz_ctx *c, pz_stage_writer *w, const char *name,
-                     const pz_mat *A, const char *what)
-{
-    char *path = pz_stage_path(c, w, name);
-    int st;
-    if (path == NULL) return PZ_ERR_NOMEM;
-    st = pz_mm_write_dense(c, path, A, what);
-    pz_free(c, path);
-    return st;
-}
 
 static int write_yaml(pz_ctx *c, pz_stage_writer *w, const char *name,
                       const pz_ynode *node, const char *header)
@@ -720,42 +710,42 @@ static int dsn_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     if (st == PZ_WARNING) rst = PZ_WARNING;
     st = PZ_OK;
     /* artifacts */
-    TRY(write_mat(c, w, "Phi.mtx", d->Phi, d->held_input
+    TRY(pz_stage_write_dense(c, w, "Phi.mtx", d->Phi, d->held_input
                   ? "[Phi 0; 0 0], Phi = e^{AT} (2.2), state [x; u[k-1]]"
                   : "Phi = e^{AT} (2.2)"));
-    TRY(write_mat(c, w, "Gamma.mtx", d->Gamma, d->held_input
+    TRY(pz_stage_write_dense(c, w, "Gamma.mtx", d->Gamma, d->held_input
                   ? "[Gamma; I], Gamma = int_0^T e^{At} dt B, chosen "
                     "actuators (2.2), state [x; u[k-1]]"
                   : "Gamma = int_0^T e^{At} dt B, chosen actuators (2.2)"));
-    TRY(write_mat(c, w, "Eps.mtx", d->Eps, "Eps = int_0^T e^{At} dt E (2.2)"));
-    TRY(write_mat(c, w, "Cy.mtx", d->Cy,
+    TRY(pz_stage_write_dense(c, w, "Eps.mtx", d->Eps, "Eps = int_0^T e^{At} dt E (2.2)"));
+    TRY(pz_stage_write_dense(c, w, "Cy.mtx", d->Cy,
                   d->held_input
                       ? "measurement matrix of the design plant: [C D] of "
                         "the chosen sensors and actuators (state [x; u[k-1]])"
                       : "measurement matrix of the design plant: the chosen "
                         "sensor rows of C"));
-    TRY(write_mat(c, w, "Phi_a.mtx", d->im->Phi_a,
+    TRY(pz_stage_write_dense(c, w, "Phi_a.mtx", d->im->Phi_a,
                   o.form == DSN_IM_ROTATION
                       ? "internal model: rotation blocks, output-major"
                       : "internal model: companion form (2.4), per output "
                         "(2.5)"));
-    TRY(write_mat(c, w, "Gamma_a.mtx", d->im->Gamma_a,
+    TRY(pz_stage_write_dense(c, w, "Gamma_a.mtx", d->im->Gamma_a,
                   "internal-model input matrix (driven by the measured y)"));
-    TRY(write_mat(c, w, "Phi_d.mtx", d->Phi_d, "design model (2.7)"));
-    TRY(write_mat(c, w, "Gamma_d.mtx", d->Gamma_d, "design model (2.7)"));
-    TRY(write_mat(c, w, "L.mtx", d->L,
+    TRY(pz_stage_write_dense(c, w, "Phi_d.mtx", d->Phi_d, "design model (2.7)"));
+    TRY(pz_stage_write_dense(c, w, "Gamma_d.mtx", d->Gamma_d, "design model (2.7)"));
+    TRY(pz_stage_write_dense(c, w, "L.mtx", d->L,
                   "LQ gain (2.9), u = -L xd; L1 = first nx_plant columns"));
-    TRY(write_mat(c, w, "Lest.mtx", d->Lest,
+    TRY(pz_stage_write_dense(c, w, "Lest.mtx", d->Lest,
                   "steady-state CURRENT estimator gain (2.10)-(2.11)"));
-    TRY(write_mat(c, w, "Ac.mtx", d->ctrl->Ac, "controller: s[k+1] = Ac s + "
+    TRY(pz_stage_write_dense(c, w, "Ac.mtx", d->ctrl->Ac, "controller: s[k+1] = Ac s + "
                   "Bc y + Bcu (u_app - u)"));
-    TRY(write_mat(c, w, "Bc.mtx", d->ctrl->Bc, "controller input matrix"));
-    TRY(write_mat(c, w, "Cc.mtx", d->ctrl->Cc, "controller: u = Cc s + Dc y"));
-    TRY(write_mat(c, w, "Dc.mtx", d->ctrl->Dc, "controller feedthrough"));
-    TRY(write_mat(c, w, "Bcu.mtx", d->ctrl->Bcu,
+    TRY(pz_stage_write_dense(c, w, "Bc.mtx", d->ctrl->Bc, "controller input matrix"));
+    TRY(pz_stage_write_dense(c, w, "Cc.mtx", d->ctrl->Cc, "controller: u = Cc s + Dc y"));
+    TRY(pz_stage_write_dense(c, w, "Dc.mtx", d->ctrl->Dc, "controller feedthrough"));
+    TRY(pz_stage_write_dense(c, w, "Bcu.mtx", d->ctrl->Bcu,
                   "how the applied u enters the controller state"));
-    TRY(write_mat(c, w, "P.mtx", d->P, "LQ Riccati solution (2.8)"));
-    TRY(write_mat(c, w, "M.mtx", d->M,
+    TRY(pz_stage_write_dense(c, w, "P.mtx", d->P, "LQ Riccati solution (2.8)"));
+    TRY(pz_stage_write_dense(c, w, "M.mtx", d->M,
                   "Kalman a-priori covariance, fixed point of (2.12)"));
     if (d->an != NULL) {
         TRY(dsn_analysis_yaml(c, d->an, &an));

@@ -893,17 +893,6 @@ done:
     return st;
 }
 
-static int write_sparse(pz_ctx *c, pz_stage_writer *w, const char *name,
-                        const pz_sparse *A, const char *comment)
-{
-    char *p = pz_stage_path(c, w, name);
-    int st;
-    if (p == NULL) return PZ_ERR_NOMEM;
-    st = pz_mm_write_sparse(c, p, A, comment);
-    pz_free(c, p);
-    return st;
-}
-
 int fe_record_mesh(pz_ctx *c, const pz_case *cs, const char *outdir,
                    pz_record *rec)
 {
@@ -963,26 +952,26 @@ static int fe_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     if (st) goto done;
     pz_log(c, 2, "fe: %d DOFs, %ld shell elements, mass %.6g kg", S->n,
            S->nelem, S->mass);
-    st = write_sparse(c, w, "K.mtx", S->K, "piezoshell fe: stiffness K "
+    st = pz_stage_write_sparse(c, w, "K.mtx", S->K, "piezoshell fe: stiffness K "
                       "[N/m, N, N m] after supports, rows/cols: dofmap.mtx");
-    if (!st) st = write_sparse(c, w, "M.mtx", S->M, "piezoshell fe: "
+    if (!st) st = pz_stage_write_sparse(c, w, "M.mtx", S->M, "piezoshell fe: "
                                "consistent mass M [kg, kg m, kg m^2]");
-    if (!st && S->Dd) st = write_sparse(c, w, "Dd.mtx", S->Dd, "piezoshell "
+    if (!st && S->Dd) st = pz_stage_write_sparse(c, w, "Dd.mtx", S->Dd, "piezoshell "
                                         "fe: Rayleigh damping alpha M + beta K");
-    if (!st) st = write_sparse(c, w, "Bu.mtx", S->Bu, "piezoshell fe: "
+    if (!st) st = pz_stage_write_sparse(c, w, "Bu.mtx", S->Bu, "piezoshell fe: "
                                "generalized force per actuator volt [N/V]");
-    if (!st) st = write_sparse(c, w, "Cy.mtx", S->Cy, "piezoshell fe: "
+    if (!st) st = pz_stage_write_sparse(c, w, "Cy.mtx", S->Cy, "piezoshell fe: "
                                "sensor output per displacement [V/m or C/m]");
-    if (!st) st = write_sparse(c, w, "Bu_patch.mtx", S->Bu_patch,
+    if (!st) st = pz_stage_write_sparse(c, w, "Bu_patch.mtx", S->Bu_patch,
                                "piezoshell fe: force per volt of each patch");
-    if (!st) st = write_sparse(c, w, "Cy_patch.mtx", S->Cy_patch,
+    if (!st) st = pz_stage_write_sparse(c, w, "Cy_patch.mtx", S->Cy_patch,
                                "piezoshell fe: open-circuit volts per "
                                "displacement of each patch [V/m]");
     if (!st && S->nshaker)
-        st = write_sparse(c, w, "Ew.mtx", S->Ew, "piezoshell fe: shaker "
+        st = pz_stage_write_sparse(c, w, "Ew.mtx", S->Ew, "piezoshell fe: shaker "
                           "force distribution [N/N]");
     if (!st && S->nmeas)
-        st = write_sparse(c, w, "Cm.mtx", S->Cm, "piezoshell fe: "
+        st = pz_stage_write_sparse(c, w, "Cm.mtx", S->Cm, "piezoshell fe: "
                           "displacement at measurement points [m/m]");
     if (st) goto done;
     st = pz_mat_new(c, S->n, 2, &dm);
@@ -991,11 +980,9 @@ static int fe_run(pz_ctx *c, const pz_case *cs, const char *outdir,
         PZ_AT(dm, k, 0) = (double)S->dof_tag[k];
         PZ_AT(dm, k, 1) = (double)S->dof_comp[k];
     }
-    p = pz_stage_path(c, w, "dofmap.mtx");
-    if (p == NULL) { st = PZ_ERR_NOMEM; goto done; }
-    st = pz_mm_write_dense(c, p, dm, "piezoshell fe: DOF -> (node tag, "
-                           "component 1-6: ux uy uz rx ry rz)");
-    pz_free(c, p);
+    st = pz_stage_write_dense(c, w, "dofmap.mtx", dm, "piezoshell fe: DOF "
+                              "-> (node tag, component 1-6: ux uy uz rx ry "
+                              "rz)");
     p = pz_stage_path(c, w, "mesh.vtu");
     if (!st && p == NULL) st = PZ_ERR_NOMEM;
     if (!st) st = fe_write_vtu(c, p, mesh, &cm->model, S);

@@ -205,22 +205,17 @@ static int rd_write_ss(pz_ctx *c, pz_stage_writer *w, const char *prefix,
     const struct { const char *name; const pz_mat *A; } f[] = {
         {"A", ss->A}, {"B", ss->B}, {"E", ss->E}, {"C", ss->C},
         {"D", ss->D}, {"F", ss->F}, {"Cm", ss->Cm}};
-    char name[64], *p;
+    char name[64];
     int st = PZ_OK;
     pz_mat fq = {md->r, 1, md->freq_hz};
 
     snprintf(name, sizeof name, "%sfreq_hz.mtx", prefix);
-    p = pz_stage_path(c, w, name);
-    if (p == NULL) return PZ_ERR_NOMEM;
-    st = pz_mm_write_dense(c, p, &fq, "natural frequencies, Hz");
-    pz_free(c, p);
+    st = pz_stage_write_dense(c, w, name, &fq, "natural frequencies, Hz");
     for (size_t k = 0; k < sizeof f / sizeof f[0] && st == PZ_OK; k++) {
         snprintf(name, sizeof name, "%s%s.mtx", prefix, f[k].name);
-        p = pz_stage_path(c, w, name);
-        if (p == NULL) return PZ_ERR_NOMEM;
-        st = pz_mm_write_dense(c, p, f[k].A, "piezoshell reduce, x = [z; dz/dt]"
-                               " (1.5), modal, mass-normalized");
-        pz_free(c, p);
+        st = pz_stage_write_dense(c, w, name, f[k].A, "piezoshell reduce, x "
+                                  "= [z; dz/dt] (1.5), modal, "
+                                  "mass-normalized");
     }
     return st;
 }
@@ -625,11 +620,9 @@ int rd_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     PZ_FREE(c, &path);
     if (st == PZ_OK) st = rd_write_ss(c, w, "truth/", tm, ts);
     if (st != PZ_OK) goto done;
-    path = pz_stage_path(c, w, "Phi_m.mtx");
-    if (path == NULL) { st = PZ_ERR_NOMEM; goto done; }
-    st = pz_mm_write_dense(c, path, md->Phi, "mass-normalized mode shapes"
-                           " (Phi_m' M Phi_m = I), rows: fe DOFs (dofmap.mtx)");
-    PZ_FREE(c, &path);
+    st = pz_stage_write_dense(c, w, "Phi_m.mtx", md->Phi, "mass-normalized "
+                              "mode shapes (Phi_m' M Phi_m = I), rows: fe "
+                              "DOFs (dofmap.mtx)");
     if (st != PZ_OK) goto done;
     st = rd_participation_yaml(c, md, npm, Bp, Cp, (const char *const *)pn.v,
                                Bu, (const char *const *)un.v, Cy,

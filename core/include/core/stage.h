@@ -32,6 +32,7 @@
 
 #include "core/case.h"
 #include "core/ctx.h"
+#include "core/mm.h"
 #include "core/yaml.h"
 
 #ifdef __cplusplus
@@ -70,6 +71,14 @@ int pz_stage_begin(pz_ctx *c, const char *outdir, const char *stage,
 /* The tmp folder, and a path inside it (new string, pz_free it). */
 const char *pz_stage_dir(const pz_stage_writer *w);
 char *pz_stage_path(pz_ctx *c, const pz_stage_writer *w, const char *name);
+/* Write a matrix as name (a path inside the tmp folder, "truth/A.mtx")
+ * with the comment line (core/mm.h).  PZ_ERR_NOMEM, the writer's codes. */
+int pz_stage_write_dense(pz_ctx *c, const pz_stage_writer *w,
+                         const char *name, const pz_mat *A,
+                         const char *comment);
+int pz_stage_write_sparse(pz_ctx *c, const pz_stage_writer *w,
+                          const char *name, const pz_sparse *A,
+                          const char *comment);
 /* The manifest under construction: stages add keys under "data." (e.g.
  * pz_ymap_set_real(c, pz_stage_manifest(w), "data.T", 1e-3)). */
 pz_ynode *pz_stage_manifest(pz_stage_writer *w);
