@@ -26,7 +26,14 @@ OUT=${3:-out/paper}
 case $PZ in /*) ;; *) PZ=$(pwd)/$PZ ;; esac
 HERE=$(cd "$(dirname "$0")" && pwd)
 SRC=$(cd "$HERE/../.." && pwd)
-F1=9.573; F2=23.333; F3=31.439
+# The paper's f1..f3 (Sec. 3).  PAPER_F1..PAPER_F3 replace them for a study
+# of a model whose own frequencies differ (meshes/funnel/README.md: the
+# stinger rows "own tones"); the report then says so.
+F1=${PAPER_F1:-9.573}; F2=${PAPER_F2:-23.333}; F3=${PAPER_F3:-31.439}
+TONES_NOTE=""
+if [ "$F1 $F2 $F3" != "9.573 23.333 31.439" ]; then
+    TONES_NOTE="NOT the paper's tones: PAPER_F1..F3 = $F1, $F2, $F3 Hz (design and excitation)."
+fi
 mkdir -p "$OUT"
 OUT=$(cd "$OUT" && pwd)
 
@@ -45,7 +52,8 @@ fi
 # f1..f3: the paper's eigenfrequencies (Sec. 3), which the calibrated funnel
 # and the synthetic model both match (meshes/funnel/README.md); the
 # disturbance and design tones of every experiment.
-echo "paper: f1 = $F1 Hz, f2 = $F2 Hz, f3 = $F3 Hz (the paper's)"
+if [ -n "$TONES_NOTE" ]; then echo "paper: $TONES_NOTE"; else
+    echo "paper: f1 = $F1 Hz, f2 = $F2 Hz, f3 = $F3 Hz (the paper's)"; fi
 
 # the amplitude of each sine: the case's own (its first sim.excitation
 # item), so that the experiments drive the structure as the case does
@@ -138,6 +146,7 @@ R="$OUT/report.md"
     echo "issue 7 before any result: RMS over the 2 s before switch-on against"
     echo "RMS over [1, 3) s after it (\`amplitude_ratio\` at the feedback sensor;"
     echo "\`measurement_ratio\` over all measurement points together)."
+    if [ -n "$TONES_NOTE" ]; then echo; echo "**$TONES_NOTE**"; fi
     echo
     echo "| exp. | excitation | design tones | pair | feedback sensor ratio | measurement points ratio | P1 / P2 / P3 | control RMS / peak [V] | spectral radius | paper |"
     echo "|---|---|---|---|---|---|---|---|---|---|"
