@@ -10,6 +10,7 @@ add_library(pz_reduce
   src/shifted.c
   src/factor.c
   src/inertia.c
+  src/block.c
   src/lanczos.cpp
   src/modes.c
   src/ss.c

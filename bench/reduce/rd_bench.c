@@ -1,7 +1,9 @@
 /* rd_bench.c: time rd_modes_compute on K.mtx, M.mtx (the reduce benchmark
  * driver; bench/reduce/bench.py builds and runs it).
  *
- * usage: rd_bench K.mtx M.mtx k [sigma] [tol] [free]
+ * usage: rd_bench K.mtx M.mtx k [sigma] [tol] [free] [block] [ncv]
+ *   block: rd_modes_opts.block (0: single-vector Spectra; default: the
+ *   library's, RD_BLOCK_DEFAULT)
  * Prints one line of JSON: n, k, the frequencies, the times (total and by
  * part), solves, residual, M-orthonormality error, factor size and peak RSS.
  */
@@ -31,7 +33,7 @@ int main(int argc, char **argv)
     int st;
 
     if (argc < 4) {
-        fprintf(stderr, "usage: rd_bench K.mtx M.mtx k [sigma] [tol] [free]\n");
+        fprintf(stderr, "usage: rd_bench K.mtx M.mtx k [sigma] [tol] [free] [block]\n");
         return 2;
     }
     pz_ctx_init(&c);
@@ -49,6 +51,8 @@ int main(int argc, char **argv)
     if (argc > 4) o.sigma = atof(argv[4]);
     if (argc > 5) o.tol = atof(argv[5]);
     if (argc > 6) o.free = atoi(argv[6]);
+    if (argc > 7) o.block = atoi(argv[7]);
+    if (argc > 8) o.ncv = atoi(argv[8]);
     st = rd_modes_compute(&c, K, M, &o, &md);
     if (st < 0) {
         fprintf(stderr, "rd_bench: %s\n", c.msg);
@@ -57,14 +61,14 @@ int main(int argc, char **argv)
     getrusage(RUSAGE_SELF, &ru);
     printf("{\"n\": %d, \"k\": %d, \"t_read\": %.4f, \"t_total\": %.4f,"
            " \"t_factor\": %.4f, \"t_lanczos\": %.4f, \"t_solve\": %.4f,"
-           " \"t_inertia\": %.4f,"
+           " \"t_inertia\": %.4f, \"block\": %d,"
            " \"nops\": %ld, \"nruns\": %d, \"sigma\": %.17g,"
            " \"max_resid\": %.3e, \"orth\": %.3e, \"factor_nnz\": %.0f,"
            " \"nnz_K\": %lld, \"nnz_M\": %lld, \"maxrss_kb\": %ld,"
            " \"freq_hz\": [",
            md->n, md->r, t_read, md->t_total, md->t_factor, md->t_lanczos,
            md->t_solve,
-           md->t_inertia, md->nops, md->nruns, md->sigma, md->max_resid,
+           md->t_inertia, o.block, md->nops, md->nruns, md->sigma, md->max_resid,
            md->orth, md->factor_nnz, (long long)K->p[K->n],
            (long long)M->p[M->n], ru.ru_maxrss);
     for (int i = 0; i < md->r; i++)

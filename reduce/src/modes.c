@@ -53,6 +53,7 @@ void rd_modes_opts_init(rd_modes_opts *o)
     o->tol = 1e-6;
     o->lanczos_tol = 1e-10;
     o->maxit = 1000;
+    o->block = RD_BLOCK_DEFAULT;
     o->max_restarts = 3;
 }
 
@@ -76,29 +77,13 @@ static double rd_diag(const pz_sparse *A, int j)
     return (p < A->p[j + 1] && A->i[p] == j) ? A->x[p] : 0.0;
 }
 
-/* Y = A X column by column (A symmetric lower CSC). */
-static void rd_sparse_mm(const pz_sparse *A, const pz_mat *X, pz_mat *Y)
+/* Y = A X (A symmetric lower CSC), all columns in passes over A of
+ * RD_MM_CHUNK columns each (shifted.c) */
+static int rd_mat_mm(pz_ctx *c, const pz_sparse *A, const pz_mat *X, pz_mat *Y)
 {
-    for (int j = 0; j < X->n; j++)
-        rd_sparse_mv(A, &PZ_AT(X, 0, j), &PZ_AT(Y, 0, j));
+    return rd_sparse_mm(c, A, X->n, X->x, NULL, Y->x, 0);
 }
 
-/* y = |A| |x| (entrywise absolute values; symmetric lower CSC): with it
- * the rounding error of computing A x is bounded by about eps |A| |x|. */
-static void rd_sparse_absmv(const pz_sparse *A, const double *x, double *y)
-{
-    memset(y, 0, (size_t)A->n * sizeof *y);
-    for (int j = 0; j < A->n; j++) {
-        double xj = fabs(x[j]), yj = 0.0;
-        for (int64_t p = A->p[j]; p < A->p[j + 1]; p++) {
-            int64_t i = A->i[p];
-            double a = fabs(A->x[p]);
-            y[i] += a * xj;
-            if (i != j) yj += a * fabs(x[i]);
-        }
-        y[j] += yj;
-    }
-}
 
 /* 1-norm of a symmetric lower CSC (max column sum of |a_ij| over the full
  * matrix). */
@@ -238,6 +223,10 @@ static int rd_check_opts(pz_ctx *c, const rd_modes_opts *o)
     if (!(o->lanczos_tol > 0.0 && o->lanczos_tol < 1.0))
         return PZ_ERROR(c, PZ_ERR_INPUT, "lanczos_tol = %g: must be in (0, 1)",
                         o->lanczos_tol);
+    if (o->block < 0 || o->block > RD_BLOCK_MAX)
+        return PZ_ERROR(c, PZ_ERR_INPUT, "block = %d: the block size must be"
+                        " 0 (single-vector Lanczos) to %d", o->block,
+                        RD_BLOCK_MAX);
     if (o->maxit < 1 || o->max_restarts < 0 || o->ncv < 0)
         return PZ_ERROR(c, PZ_ERR_INPUT, "maxit = %d, max_restarts = %d,"
                         " ncv = %d: out of range", o->maxit, o->max_restarts,
@@ -384,6 +373,16 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         in.nev = nev;
         in.ncv = o->ncv > 0 ? o->ncv : (2 * nev + 1 > nev + 20 ? 2 * nev + 1
                                                                 : nev + 20);
+        in.block = o->block;
+        /* blocks need room: the basis and its residual block within the
+         * n - nf dimensions left by the deflated vectors */
+        if (in.block > 0 && n - nf < nev + 3 * in.block) in.block = 0;
+        if (in.block > 0 && o->ncv == 0) in.ncv = RD_BLOCK_NCV(nev, in.block);
+        if (in.block > 0) {
+            in.ncv = (in.ncv + in.block - 1) / in.block * in.block;
+            if (in.ncv < nev + 2 * in.block) in.ncv = nev + 2 * in.block;
+            while (in.ncv + in.block > n - nf) in.ncv -= in.block;
+        }
         if (in.ncv > n) in.ncv = n;
         if (in.ncv <= nev) in.ncv = nev + 1;
         in.tol = o->lanczos_tol;
@@ -401,12 +400,17 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
                      " ncv = %d, %d + %d modes)", n, in.ncv, nf, nev);
             st = pz_mem_require(c, 8u * (uint64_t)n *
                                 (2u * (uint64_t)in.ncv +
+                                 3u * (uint64_t)in.block +
                                  4u * (uint64_t)(nf + nev)), what,
                                 RD_MEM_HINT);
             if (st != PZ_OK) goto done;
         }
         t = rd_now();
-        st = rd_lanczos_run(c, &in, lrun, &V, &nconv, &nops, &tsol);
+        if (R->nruns == 0) R->block = in.block;
+        if (in.block > 0)
+            st = rd_block_run(c, &in, lrun, &V, &nconv, &nops, &tsol);
+        else
+            st = rd_lanczos_run(c, &in, lrun, &V, &nconv, &nops, &tsol);
         R->t_lanczos += rd_now() - t;
         R->t_solve += tsol;
         R->nops += nops;
@@ -435,9 +439,9 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         st = pz_mat_new(c, n, nf, &KPhi);
         if (st == PZ_OK) st = pz_mat_new(c, n, nf, &MPhi);
         if (st != PZ_OK) goto done;
-        rd_sparse_mm(K, Phi, KPhi);
-        rd_sparse_mm(M, Phi, MPhi);
-        st = rd_rayleigh_ritz(c, Phi, KPhi, MPhi, lam);
+        st = rd_mat_mm(c, K, Phi, KPhi);
+        if (st == PZ_OK) st = rd_mat_mm(c, M, Phi, MPhi);
+        if (st == PZ_OK) st = rd_rayleigh_ritz(c, Phi, KPhi, MPhi, lam);
         if (st != PZ_OK) goto done;
 
         /* One step of inverse iteration on every vector found, Phi <- (K -
@@ -450,9 +454,9 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         st = rd_factor_solve(F, MPhi->x, Phi->x, nf);
         if (st != PZ_OK) goto done;
         R->nops += nf;
-        rd_sparse_mm(K, Phi, KPhi);
-        rd_sparse_mm(M, Phi, MPhi);
-        st = rd_rayleigh_ritz(c, Phi, KPhi, MPhi, lam);
+        st = rd_mat_mm(c, K, Phi, KPhi);
+        if (st == PZ_OK) st = rd_mat_mm(c, M, Phi, MPhi);
+        if (st == PZ_OK) st = rd_rayleigh_ritz(c, Phi, KPhi, MPhi, lam);
         if (st != PZ_OK) goto done;
 
         /* Count what should be there (the Cholesky factor is freed first:
@@ -540,8 +544,8 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
     st = pz_mat_new(c, n, r, &R->Phi);
     if (st != PZ_OK) goto done;
     R->resid_floor = (double *)pz_malloc(c, (size_t)r, sizeof(double));
-    ak = (double *)pz_malloc(c, (size_t)n, sizeof *ak);
-    am = (double *)pz_malloc(c, (size_t)n, sizeof *am);
+    ak = (double *)pz_malloc(c, (size_t)n * RD_MM_CHUNK, sizeof *ak);
+    am = (double *)pz_malloc(c, (size_t)n * RD_MM_CHUNK, sizeof *am);
     if (R->resid_floor == NULL || ak == NULL || am == NULL) {
         st = PZ_ERR_NOMEM;
         goto done;
@@ -556,14 +560,23 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         const double *src = &PZ_AT(Phi, 0, j), *kp = &PZ_AT(KPhi, 0, j),
                      *mp = &PZ_AT(MPhi, 0, j);
         double fl = 0.0, den;
+        const double *akv, *amv;
         for (int i = 0; i < n; i++)
             if (fabs(src[i]) > amax) { amax = fabs(src[i]); imax = i; }
         sg = src[imax] < 0.0 ? -1.0 : 1.0;
-        rd_sparse_absmv(K, src, ak);
-        rd_sparse_absmv(M, src, am);
+        if (k % RD_MM_CHUNK == 0) {
+            /* |K| |phi|, |M| |phi| for this and the next kept vectors (a
+             * pass over K and M per RD_MM_CHUNK of them) */
+            int b = r - k < RD_MM_CHUNK ? r - k : RD_MM_CHUNK;
+            st = rd_sparse_mm(c, K, b, Phi->x, keep + k, ak, 1);
+            if (st == PZ_OK) st = rd_sparse_mm(c, M, b, Phi->x, keep + k, am, 1);
+            if (st != PZ_OK) goto done;
+        }
+        akv = ak + (size_t)(k % RD_MM_CHUNK) * (size_t)n;
+        amv = am + (size_t)(k % RD_MM_CHUNK) * (size_t)n;
         for (int i = 0; i < n; i++) {
             double d = kp[i] - l * mp[i];          /* K phi - lambda M phi */
-            double e = ak[i] + fabs(l) * am[i];    /* its rounding scale   */
+            double e = akv[i] + fabs(l) * amv[i];  /* its rounding scale   */
             phi[i] = sg * src[i];
             rr += d * d;
             fl += e * e;
@@ -589,8 +602,8 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         pz_mat *MP = NULL, *G = NULL;
         st = pz_mat_new(c, n, r, &MP);
         if (st == PZ_OK) {
-            rd_sparse_mm(M, R->Phi, MP);
-            st = pz_mat_mul(c, 1, 0, R->Phi, MP, &G);
+            st = rd_mat_mm(c, M, R->Phi, MP);
+            if (st == PZ_OK) st = pz_mat_mul(c, 1, 0, R->Phi, MP, &G);
         }
         if (st == PZ_OK)
             for (int j = 0; j < r; j++)

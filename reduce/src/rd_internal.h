@@ -38,6 +38,18 @@ void rd_sparse_free(pz_ctx *c, pz_sparse **A);
 /* y = A x for a symmetric lower CSC (the mirrored upper part included), or
  * a general one.  x: n, y: m (overwritten). */
 void rd_sparse_mv(const pz_sparse *A, const double *x, double *y);
+/* Y = A X (or |A| |X| when absval) for b vectors stored row-major
+ * (interleaved: X[i b + c] is entry i of vector c), one pass over A;
+ * A symmetric lower CSC or general, m x n; X: n x b, Y: m x b (overwritten). */
+void rd_sparse_mm_rm(const pz_sparse *A, int b, const double *X, double *Y,
+                     int absval);
+/* Y = A X (or |A| |X|) for k column-major vectors: column q of Y (n x k,
+ * overwritten) from column cols[q] of X (cols NULL: column q), A square,
+ * through rd_sparse_mm_rm in chunks of RD_MM_CHUNK columns (workspace 2 n
+ * RD_MM_CHUNK doubles).  PZ_ERR_NOMEM. */
+#define RD_MM_CHUNK 16
+int rd_sparse_mm(pz_ctx *c, const pz_sparse *A, int k, const double *X,
+                 const int *cols, double *Y, int absval);
 /* Check the layout of a pz_sparse: square n x n, symmetric lower storage,
  * p monotone, rows sorted in range, values finite.  what names the matrix
  * in the message ("K").  PZ_ERR_INPUT. */
@@ -93,6 +105,9 @@ typedef struct rd_lanczos_in {
     const pz_mat *defl;       /* n x k M-orthonormal vectors deflated out,
                                  or NULL                                   */
     const pz_mat *Mdefl;      /* M * defl (n x k), or NULL                 */
+    int block;                /* 0: single-vector Spectra (lanczos.cpp);
+                                 p > 0: block Lanczos in blocks of p
+                                 (block.c), ncv then the largest basis     */
 } rd_lanczos_in;
 
 /* The nev eigenvalues of K phi = lambda M phi nearest sigma (largest
@@ -109,6 +124,21 @@ typedef struct rd_lanczos_in {
  * PZ_ERR_INTERNAL otherwise; a solve failure keeps its status. */
 int rd_lanczos_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
                    pz_mat **V, int *nconv, long *nops, double *t_solve);
+
+/* ---- block.c --------------------------------------------------------- */
+
+/* The same contract as rd_lanczos_run, by block Lanczos with thick
+ * restarts in blocks of in->block vectors (CHOLMOD's multiple-right-hand-
+ * side solves, BLAS 3 orthogonalization): the nev largest theta of the
+ * same operator C (or its deflated form), basis at most in->ncv vectors
+ * (raised to nev + 2 p, a multiple of p, and kept below n - p), at most
+ * in->maxit restarts, Spectra's convergence test with in->tol.
+ * PZ_ERR_INTERNAL when n is too small for the block size (the caller
+ * chooses the single-vector path there), PZ_ERR_NUMERIC when no direction
+ * is left to extend the basis, PZ_ERR_NOMEM; a solve failure keeps its
+ * status. */
+int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
+                 pz_mat **V, int *nconv, long *nops, double *t_solve);
 
 #ifdef __cplusplus
 }

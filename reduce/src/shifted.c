@@ -5,7 +5,11 @@
  * union pattern with sorted rows: the form CHOLMOD (stype = -1) and the
  * MUMPS triplet conversion take.  Cost O(nnz(K) + nnz(M)), no workspace
  * beyond the result.  rd_sparse_mv is y = A x for the symmetric storage
- * (each off-diagonal entry used twice).  rd_sparse_check refuses a matrix
+ * (each off-diagonal entry used twice); rd_sparse_mm_rm and rd_sparse_mm
+ * do the same for b vectors in one pass over A (the vectors interleaved,
+ * row-major, so that each stored entry updates b contiguous values: the
+ * pass over A, memory-bound, is shared by all b; measured 50 products with
+ * the 3.6e5-DOF funnel's K ...).  rd_sparse_check refuses a matrix
  * whose layout breaks the pz_sparse contract (core/mm.h) before CHOLMOD or
  * MUMPS see it.
  */
@@ -95,6 +99,57 @@ int rd_shifted_new(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
 done:
     rd_sparse_free(c, &R);
     return st;
+}
+
+void rd_sparse_mm_rm(const pz_sparse *A, int b, const double *X, double *Y,
+                     int absval)
+{
+    memset(Y, 0, (size_t)A->m * (size_t)b * sizeof *Y);
+    for (int j = 0; j < A->n; j++) {
+        const double *xj = X + (size_t)j * (size_t)b;
+        double *yj = Y + (size_t)j * (size_t)b;
+        for (int64_t q = A->p[j]; q < A->p[j + 1]; q++) {
+            const int64_t i = A->i[q];
+            const double v = absval ? fabs(A->x[q]) : A->x[q];
+            double *yi = Y + (size_t)i * (size_t)b;
+            const double *xi = X + (size_t)i * (size_t)b;
+            for (int c = 0; c < b; c++) yi[c] += v * xj[c];
+            if (A->symmetric && i != j)
+                for (int c = 0; c < b; c++) yj[c] += v * xi[c];
+        }
+    }
+}
+
+int rd_sparse_mm(pz_ctx *c, const pz_sparse *A, int k, const double *X,
+                 const int *cols, double *Y, int absval)
+{
+    const int n = A->n, nb = k < RD_MM_CHUNK ? k : RD_MM_CHUNK;
+    double *xr, *yr;
+    if (k <= 0) return PZ_OK;
+    xr = (double *)pz_malloc(c, (size_t)n * (size_t)nb, sizeof *xr);
+    yr = (double *)pz_malloc(c, (size_t)n * (size_t)nb, sizeof *yr);
+    if (xr == NULL || yr == NULL) {
+        pz_free(c, xr);
+        pz_free(c, yr);
+        return PZ_ERR_NOMEM;
+    }
+    for (int c0 = 0; c0 < k; c0 += nb) {
+        const int b = k - c0 < nb ? k - c0 : nb;
+        for (int q = 0; q < b; q++) {
+            const double *x = X + (size_t)(cols != NULL ? cols[c0 + q] : c0 + q)
+                                  * (size_t)n;
+            for (int i = 0; i < n; i++)
+                xr[(size_t)i * (size_t)b + (size_t)q] = absval ? fabs(x[i]) : x[i];
+        }
+        rd_sparse_mm_rm(A, b, xr, yr, absval);
+        for (int q = 0; q < b; q++) {
+            double *y = Y + (size_t)(c0 + q) * (size_t)n;
+            for (int i = 0; i < n; i++) y[i] = yr[(size_t)i * (size_t)b + (size_t)q];
+        }
+    }
+    pz_free(c, xr);
+    pz_free(c, yr);
+    return PZ_OK;
 }
 
 void rd_sparse_mv(const pz_sparse *A, const double *x, double *y)

@@ -7,14 +7,28 @@
  * chain (eigenvalue 0, shape constant).  Models: spring-mass chains with
  * unequal masses and springs (rd_testmat.c), and two identical decoupled
  * chains, whose eigenvalues are all exactly double.
+ * Every test runs three times: with the single-vector Spectra path
+ * (block 0), with block Lanczos in blocks of 1 (which, like any
+ * single-vector Krylov method, finds one vector of an exactly degenerate
+ * pair per run, so the inertia count's deflated re-runs are exercised on
+ * the block path) and in blocks of 3 (which finds such pairs in one run).
  */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "pz_test.h"
 #include "rd_testmat.h"
 #include "reduce/modes.h"
+
+static int g_block;            /* rd_modes_opts.block of this group */
+
+static void opts_init(rd_modes_opts *o)
+{
+    rd_modes_opts_init(o);
+    o->block = g_block;
+}
 
 typedef struct model {
     int n;
@@ -98,7 +112,7 @@ static void test_fixed_chain_count(void **state)
     rd_modes *md = NULL;
 
     model_make(c, &m, 40, 1, 0);
-    rd_modes_opts_init(&o);
+    opts_init(&o);
     o.count = 6;
     assert_int_equal(rd_modes_compute(c, m.K, m.M, &o, &md), PZ_OK);
     assert_int_equal(md->r, 6);
@@ -109,6 +123,7 @@ static void test_fixed_chain_count(void **state)
     }
     assert_int_equal(md->count_below, 6);
     assert_int_equal(md->nrigid, 0);
+    assert_int_equal(md->block, g_block);        /* the path asked for */
     assert_true(md->sigma < 0);
     check_pairs(&m, md, 1e-8);
     rd_modes_free(c, &md);
@@ -123,7 +138,7 @@ static void test_free_chain_rigid(void **state)
     rd_modes *md = NULL;
 
     model_make(c, &m, 30, 0, 0);
-    rd_modes_opts_init(&o);
+    opts_init(&o);
     o.count = 4;
     o.free = 1;
     o.sigma = -10.0;
@@ -151,7 +166,7 @@ static void test_repeated_pairs_in_full(void **state)
 
     /* two identical chains: every eigenvalue exactly double */
     model_make(c, &m, 25, 1, 1);
-    rd_modes_opts_init(&o);
+    opts_init(&o);
     o.count = 6;
     assert_int_equal(rd_modes_compute(c, m.K, m.M, &o, &md), PZ_OK);
     assert_int_equal(md->r, 6);
@@ -171,12 +186,46 @@ static void test_repeated_pairs_in_full(void **state)
     pz_ctx_clear(c);
 
     /* band: the band edge between the 3rd and 4th distinct eigenvalue */
-    rd_modes_opts_init(&o);
+    opts_init(&o);
     o.select = RD_SELECT_BAND;
     o.fmax_hz = sqrt(0.5 * (m.w[5] + m.w[6])) / RDT_2PI;
     assert_int_equal(rd_modes_compute(c, m.K, m.M, &o, &md), PZ_OK);
     assert_int_equal(md->r, 6);
     for (int k = 0; k < 6; k++) assert_close(md->lambda[k], m.w[k], 1e-10, 0);
+    rd_modes_free(c, &md);
+    model_free(c, &m);
+}
+
+/* Exactly degenerate pairs in a model too large for the Krylov space to
+ * break down first: a single-vector start [x1; x2] on two identical chains
+ * spans only vectors [q(C1) x1; q(C1) x2], one of each pair, so the
+ * partners come from the inertia count's deflated re-run (block 1), or
+ * from the block's other start vectors (block 3). */
+static void test_degenerate_rerun(void **state)
+{
+    pz_ctx *c = *state;
+    model m;
+    rd_modes_opts o;
+    rd_modes *md = NULL;
+
+    model_make(c, &m, 150, 1, 1);
+    opts_init(&o);
+    o.count = 4;
+    assert_int_equal(rd_modes_compute(c, m.K, m.M, &o, &md), PZ_OK);
+    print_message("degenerate, block %d: %d run(s), %ld solves, resid %.3g,"
+                  " orth %.3g\n", g_block, md->nruns, md->nops, md->max_resid,
+                  md->orth);
+    assert_int_equal(md->r, 4);
+    for (int k = 0; k < 4; k++) assert_close(md->lambda[k], m.w[k], 1e-10, 0);
+    if (g_block == 1) assert_true(md->nruns >= 2);   /* deflation exercised */
+    if (g_block == 3) assert_int_equal(md->nruns, 1);
+    /* Both paths stop on Spectra's test, ||C y - theta y|| <= 1e-10 theta
+     * for C = L^-1 M L^-T; in K phi - lambda M phi that residual is
+     * amplified by up to (lambda_max - sigma) / (lambda - sigma), about
+     * 1e2 on this 300-DOF chain pair after the polish: measured 1.3e-8
+     * for blocks of 3, 5e-11 for Spectra, which converges past its test.
+     * The contract is rd_modes_opts.tol (1e-6). */
+    check_pairs(&m, md, 1e-7);
     rd_modes_free(c, &md);
     model_free(c, &m);
 }
@@ -190,7 +239,7 @@ static void test_band_and_list(void **state)
     int list[] = {2, 3, 5};
 
     model_make(c, &m, 50, 1, 0);
-    rd_modes_opts_init(&o);
+    opts_init(&o);
     o.select = RD_SELECT_BAND;
     o.fmax_hz = sqrt(0.5 * (m.w[6] + m.w[7])) / RDT_2PI;   /* 7 modes */
     assert_int_equal(rd_modes_compute(c, m.K, m.M, &o, &md), PZ_OK);
@@ -200,7 +249,7 @@ static void test_band_and_list(void **state)
     check_pairs(&m, md, 1e-8);
     rd_modes_free(c, &md);
 
-    rd_modes_opts_init(&o);
+    opts_init(&o);
     o.select = RD_SELECT_LIST;
     o.list = list;
     o.nlist = 3;
@@ -229,7 +278,7 @@ static void test_inertia_catches_missed_mode(void **state)
                                           &cnt), PZ_OK);
     assert_int_equal(cnt, 4);
     /* ask Lanczos for 2 modes, then claim the band holding 3 */
-    rd_modes_opts_init(&o);
+    opts_init(&o);
     o.count = 2;
     assert_int_equal(rd_modes_compute(c, m.K, m.M, &o, &md), PZ_OK);
     assert_int_equal(rd_modes_check_band(c, m.K, m.M, md,
@@ -250,7 +299,7 @@ static void test_bad_inputs(void **state)
     rd_modes *md = NULL;
 
     model_make(c, &m, 10, 1, 0);
-    rd_modes_opts_init(&o);
+    opts_init(&o);
     o.count = 10;                                /* = n: more than n - 1 */
     assert_status_msg(c, rd_modes_compute(c, m.K, m.M, &o, &md),
                       PZ_ERR_INPUT, "asks for 10 modes|10 DOFs");
@@ -259,12 +308,21 @@ static void test_bad_inputs(void **state)
     assert_status_msg(c, rd_modes_compute(c, m.K, m.M, &o, &md),
                       PZ_ERR_INPUT, "at least one mode");
     pz_ctx_clear(c);
-    rd_modes_opts_init(&o);
+    opts_init(&o);
+    o.block = -1;
+    assert_status_msg(c, rd_modes_compute(c, m.K, m.M, &o, &md),
+                      PZ_ERR_INPUT, "block = -1|block size");
+    pz_ctx_clear(c);
+    o.block = RD_BLOCK_MAX + 1;
+    assert_status_msg(c, rd_modes_compute(c, m.K, m.M, &o, &md),
+                      PZ_ERR_INPUT, "block = 65|block size");
+    pz_ctx_clear(c);
+    opts_init(&o);
     o.sigma = 5.0;
     assert_status_msg(c, rd_modes_compute(c, m.K, m.M, &o, &md),
                       PZ_ERR_INPUT, "sigma|negative");
     pz_ctx_clear(c);
-    rd_modes_opts_init(&o);
+    opts_init(&o);
     o.select = RD_SELECT_BAND;
     o.fmax_hz = 0.5 * sqrt(m.w[0]) / RDT_2PI;
     assert_status_msg(c, rd_modes_compute(c, m.K, m.M, &o, &md),
@@ -275,7 +333,7 @@ static void test_bad_inputs(void **state)
 
     /* rigid-body mode in a model not declared free */
     model_make(c, &m, 12, 0, 0);
-    rd_modes_opts_init(&o);
+    opts_init(&o);
     o.count = 3;
     o.sigma = -10;
     assert_status_msg(c, rd_modes_compute(c, m.K, m.M, &o, &md),
@@ -302,7 +360,7 @@ static void test_bad_inputs(void **state)
         m.K = rdt_sparse(c, n, m.Kd);
         m.M = rdt_sparse(c, n, m.Md);
     }
-    rd_modes_opts_init(&o);
+    opts_init(&o);
     o.count = 2;
     o.sigma = -1.0;
     assert_status_msg(c, rd_modes_compute(c, m.K, m.M, &o, &md),
@@ -331,7 +389,7 @@ static void test_subset(void **state)
     int list[] = {2, 5};
 
     model_make(c, &m, 16, 1, 1);                 /* exact pairs, n = 32 */
-    rd_modes_opts_init(&o);
+    opts_init(&o);
     o.select = RD_SELECT_BAND;
     o.fmax_hz = sqrt(0.5 * (m.w[7] + m.w[8])) / RDT_2PI;    /* 8 modes */
     assert_int_equal(rd_modes_compute(c, m.K, m.M, &o, &all), PZ_OK);
@@ -385,7 +443,7 @@ static int alloc_run(pz_ctx *c, void *data)
     rd_modes_opts o;
     rd_modes *md = NULL;
     int st;
-    rd_modes_opts_init(&o);
+    opts_init(&o);
     o.count = 3;
     st = rd_modes_compute(c, a->m->K, a->m->M, &o, &md);
     rd_modes_free(c, &md);
@@ -413,6 +471,8 @@ int main(void)
                                         pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_repeated_pairs_in_full,
                                         pz_test_ctx_setup, pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_degenerate_rerun,
+                                        pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_band_and_list,
                                         pz_test_ctx_setup, pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_inertia_catches_missed_mode,
@@ -424,5 +484,14 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_alloc_failures,
                                         pz_test_ctx_setup, pz_test_ctx_teardown),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    static const int blocks[] = {0, 1, 3};
+    int fails = 0;
+    for (size_t b = 0; b < sizeof blocks / sizeof blocks[0]; b++) {
+        char name[32];
+        g_block = blocks[b];
+        snprintf(name, sizeof name, "modes, block %d", g_block);
+        fails += _cmocka_run_group_tests(name, tests, sizeof tests / sizeof tests[0],
+                                         NULL, NULL);
+    }
+    return fails;
 }

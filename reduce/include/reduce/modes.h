@@ -36,6 +36,13 @@
 #ifndef RD_MODES_H
 #define RD_MODES_H
 
+/* Block Lanczos (rd_modes_opts.block): the default block size, the largest
+ * accepted, and the default basis for nev pairs in blocks of p. */
+#define RD_BLOCK_DEFAULT 16
+#define RD_BLOCK_MAX 64
+#define RD_BLOCK_NCV(nev, p) \
+    ((nev) + ((nev) > 20 ? (nev) : 20) + 4 * (p))
+
 #include "core/ctx.h"
 #include "core/dense.h"
 #include "core/mm.h"
@@ -66,6 +73,11 @@ typedef struct rd_modes_opts {
     int ncv;                 /* Lanczos basis size; 0: max(2 nev + 1, nev + 20)
                                 capped at n                                  */
     int maxit;               /* Lanczos restarts per run; default 1000       */
+    int block;               /* block size p of the block Lanczos method
+                                (reduce/src/block.c); 0: single-vector
+                                Spectra (lanczos.cpp); default RD_BLOCK_DEFAULT.
+                                Models too small for blocks of p (n < nev +
+                                3 p) use the single-vector path            */
     int max_restarts;        /* deflated re-runs when the inertia count finds
                                 modes Lanczos missed; default 3; 0: none     */
     int free;                /* 1: rigid-body modes are expected (a free or
@@ -105,6 +117,8 @@ typedef struct rd_modes {
     long count_below;        /* eigenvalues below count_shift (inertia)      */
     int nfound;              /* eigenpairs found (>= r; all below count_shift) */
     int nruns;               /* Lanczos runs (1 + deflated re-runs)          */
+    int block;               /* block size of the first run (0: single-vector
+                                Spectra; see rd_modes_opts.block)           */
     long nops;               /* operator applications (solves with L L')     */
     double factor_nnz;       /* entries of the Cholesky factor               */
     double t_factor;         /* seconds: CHOLMOD analyze + factorize         */
