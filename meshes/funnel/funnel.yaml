@@ -18,7 +18,7 @@ geometry:
   mount_pos: 0.0
   mount_phase: 45
   shaker_pos: 0.9
-  shaker_angle: 90
+  shaker_angle: 67.5    # off both mirror planes (shaker: below)
   lc: 0.03
   lc_patch: 0.0125
 materials:
@@ -27,13 +27,16 @@ materials:
     # Calibrated (issue 4, item 9; fit A of docs/calibrate.md): E, the wall
     # thickness and the bolts' axial spring kz were fitted together by
     # `piezoshell calibrate` (reduce/src/calibrate.c, Levenberg-Marquardt)
-    # to 9.573, 23.333, 31.439 Hz matched to modes 1, 2, 4; fitted.yaml:
-    #   materials.gfrp.E = 10474089110.45922             (start 20e9)
-    #   sections.wall.layers.0.thickness = 0.005864902809892759  (start 4e-3)
-    #   supports.bolts.spring.2 = 1449437.439912486 N/m  (kz per bolt)
-    # -> 9.5730, 23.3330, 23.3888, 31.4390, 43.23 Hz.  10.5 GPa is the
+    # to 9.573, 23.333, 31.439 Hz matched to modes 1, 2, 4, recalibrated
+    # from the first fit A (10474089110.45922 Pa, 5.8649 mm, 1449437.44
+    # N/m) with the shaker at 67.5 deg (the point moves, gmsh re-meshes;
+    # 5 iterations, 21 evaluations, max relative error 3.4e-8); fitted.yaml:
+    #   materials.gfrp.E = 10650848687.791925             (start 20e9)
+    #   sections.wall.layers.0.thickness = 0.005817057382517043  (start 4e-3)
+    #   supports.bolts.spring.2 = 1444161.8509999458 N/m  (kz per bolt)
+    # -> 9.5730, 23.3330, 23.3924, 31.4390, 43.24 Hz.  10.7 GPa is the
     # range of chopped-strand-mat GFRP (README).
-    E: 10474089110.45922
+    E: 10650848687.791925
     nu: 0.3
     rho: 1900
     source: "glass-fibre/epoxy, quasi-isotropic woven laminate (README)"
@@ -48,7 +51,7 @@ materials:
 sections:
   wall:
     group: shell
-    layers: [{material: gfrp, thickness: 0.005864902809892759}]   # fit A
+    layers: [{material: gfrp, thickness: 0.005817057382517043}]   # fit A
     top: {axis: [0, 0, 1], axis_point: [0, 0, 0], side: outward}
 patches:
   A1R_1: {material: sonox_p53, thickness: 0.2e-3}
@@ -99,14 +102,29 @@ channels:
 # alone; the 9.6 Hz mode and the 23 Hz pair follow the wall (E, h).
 supports:
   bolts: {group: mounts, fix: [ux, uy, rx, ry, rz],
-          spring: [0, 0, 1449437.439912486, 0, 0, 0]}
-shaker: {point: shaker, direction: [0, 1, 0]}
+          spring: [0, 0, 1444161.8509999458, 0, 0, 0]}
+# The shaker: a radial force at shaker_pos 0.9, shaker_angle 67.5 deg
+# (geometry), off both mirror planes of the rig.  On the y-z plane (90 deg,
+# the first choice) it drove only modes even in x: of the n = 3 pair the
+# member with its nodes at the patch columns, and the 31.4 Hz mode (sin 2t)
+# not at all, so the three-sine experiment did not excite the design's
+# third mode (README "Why no symmetric change can work").  An exciter is
+# placed off symmetry planes and nodal lines so that it drives every mode
+# of interest.  The angle was chosen by an OPEN-LOOP criterion: the angle
+# (30-90 deg in 7.5-15 deg steps) that maximizes the weakest of the three
+# shaker -> S2L gains at f1, f2, f3, each relative to its best angle
+# (README table: 0.71, 1.00, 0.78 at 67.5 deg).  The closed-loop numbers
+# (sim metrics) were not used to pick it; but trial closed-loop runs at 60
+# and 75 deg had been made before the criterion was written down (README
+# says which), so it was not chosen blind.  Fit A was recalibrated there
+# (materials above).
+shaker: {point: shaker, direction: [0.38268343236509, 0.92387953251129, 0]}
 measurements:
   P1: {direction: [1, 0, 0]}
   P2: {direction: [0, 1, 0]}
   P3: {direction: [-1, 0, 0]}
   P4: {direction: [0, -1, 0]}
-# FOUR modes below 35 Hz (fit A): 9.573, 23.333, 23.389 and 31.439 Hz.  The
+# FOUR modes below 35 Hz (fit A): 9.573, 23.333, 23.392 and 31.439 Hz.  The
 # square four-bolt pattern keeps the 23 Hz pair degenerate (its partner at
 # 23.39 Hz is mode 3), and nothing in funnel.geo breaks that symmetry, so
 # the paper's three modes are modes 1, 2, 4 (issue 4: "the design uses the
@@ -125,12 +143,14 @@ reduce: {mode_list: [1, 2, 4], participation_modes: 5, damping: 0.01, truth_fmax
 # tone; docs/design.md).  Qw: shaker force variance [N^2]; Rv: the sensor
 # noise variance the estimator assumes [V^2].
 # Rv = 1e-2, not the ADC's (1e-3 V)^2: with the estimator that fast, the
-# loop spills over on the truth model (closed-loop spectral radius 1.086,
-# design.truth_check refuses it), since the order-12 design model leaves
-# out the 23.389 Hz partner of the 23.333 Hz mode and everything above
-# 31.4 Hz.  A slower estimator (Rv = 1e-2: truth radius 0.999775) or a
-# richer design model (reduce.fmax: 50 instead of mode_list, order 16,
-# which is stable with Rv = 1e-6) both work; docs/design.md 'Spillover'.
+# loop spills over on the truth model (closed-loop spectral radius 1.0215
+# at 94 Hz; 1.086 with the shaker at 90 deg; design.truth_check refuses
+# it), since the order-12 design model leaves out the 23.392 Hz partner of
+# the 23.333 Hz mode and everything above 31.4 Hz.  The slower estimator
+# (Rv = 1e-2) gives truth radius 0.999776.  A richer design model
+# (reduce.fmax: 50 instead of mode_list, order 16) was stable with Rv =
+# 1e-6 with the shaker at 90 deg, but is not with the shaker at 67.5 deg
+# (1.0643 at 157 Hz; with Rv = 1e-2: 0.999765); docs/design.md 'Spillover'.
 design: {T: 1.0e-3, actuators: [A2R], sensors: [S2L],
          frequencies: [9.573, 23.333, 31.439], internal_model: rotation,
          Q: identity, R: 10, Qw: 1.0, Rv: 1.0e-2}
