@@ -9,18 +9,21 @@
  *   slowest closed-loop mode to decay that far.
  *
  * How long: the design-model closed loop's spectral radius rho (design/
- * analysis.yaml, spectral_radius_design_model: 0.99990095 per 1 ms sample
- * for the case) decays by 1e-3 in ln(1e-3) / ln(rho) samples = 69.7 s; the
+ * analysis.yaml, spectral_radius_design_model: 0.99990267 per 1 ms sample
+ * for the case, shaker at 67.5 deg) decays by 1e-3 in ln(1e-3) / ln(rho)
+ * samples = 71.0 s (this test prints both; 0.99990095 and 69.7 s with the
+ * shaker at 90 deg, before 2026-12-13); the
  * run switches control on at 12 s (the uncontrolled response has settled:
  * 1 % damping, the slowest open-loop decay time 1/(zeta omega_1) = 1.7 s)
  * and lasts 100 s, so the last second starts 87 s after switch-on; the test
  * asserts that this is longer than the decay time it reads.
  *
  * The signal chain is ideal here (no ADC noise, 32-bit converters): 1e-3 of
- * f3 at S2L is 3.5 uV, below what the case's 1 mV ADC noise lets a 1 s fit
- * resolve.  Amplitudes by least squares on [sin cos] of the three tones,
- * before over [10, 12) s, after over [99, 100) s.  Measured: 5.8e-10,
- * 2.5e-8, 1.8e-4. */
+ * f3 at S2L is 39 uV (uncontrolled 0.039 V), below the about 45 uV
+ * (sqrt(2 / 1000) x 1 mV) a 1 s fit resolves through the case's ADC
+ * noise.  Amplitudes by least squares on [sin cos] of the three tones,
+ * before over [10, 12) s, after over [99, 100) s.  Measured (this test's
+ * messages, 2026-12-13, shaker at 67.5 deg): 8.2e-9, 3.4e-8, 2.0e-4. */
 #include "pz_test.h"
 
 #include <math.h>
@@ -30,7 +33,10 @@
 
 #include <lapacke.h>
 
+#include "core/case.h"
 #include "core/stage.h"
+
+#include "rt_paper_run.h"
 
 #define PI 3.14159265358979323846
 static const double TONES[3] = {9.573, 23.333, 31.439};
@@ -154,10 +160,65 @@ static void test_nominal_funnel(void **state)
     test_free(s.y);
 }
 
+/* Issue 7's must-show on the funnel: under the case's three-sine
+ * excitation (sim.excitation: 0.1 N at each of 9.573, 23.333, 31.439 Hz),
+ * the f1-f3 design (e3 of runtime/paper/paper.sh) beats the f1 design (e2)
+ * in the fixed-window RMS ratio over the measurement points
+ * (metrics.measurement_ratio of the sim stage, issue 7 item 3: RMS over
+ * [t_on - 2, t_on) against [t_on + 1, t_on + 3) at P1-P4 together).  The
+ * case as it is (A2R-S2L, Q = I, R = 10, Rv = 1e-2, the fixed-point
+ * controller, the truth model, the case's hardware chain); only
+ * design.frequencies differs between the two, and the truth check stays
+ * on (design refuses a loop that spills over), and both truth loops are
+ * asserted stable.  The same code as the synthetic comparison
+ * (rt_paper_run.c, test_paper.c).  fe and reduce through the command.
+ * Measured (2026-12-13, shaker at 67.5 deg): e2 27.6 %, e3 14.5 %, truth
+ * radii 0.998957 and 0.999776; with the shaker at 90 deg (the case before)
+ * this test fails: 19.8 % against 20.7 % (meshes/funnel/README.md).
+ * CPU about 15 s (gmsh, two design -> codegen -> sim runs). */
+static void test_three_sines_funnel(void **state)
+{
+    pz_ctx *c = (pz_ctx *)*state;
+    const char *dir = pz_test_tmpdir("runtime_funnel_sines");
+    char casep[4096], model[4200], args[8600], out[65536];
+    pz_registry *reg = NULL;
+    const char *e2[3] = {"design.frequencies=[9.573]",
+                         "design.sensors=[S2L]", "sim.plots=false"};
+    const char *e3[3] = {"design.frequencies=[9.573, 23.333, 31.439]",
+                         "design.sensors=[S2L]", "sim.plots=false"};
+    rt_paper_metrics m2, m3;
+    snprintf(casep, sizeof casep, "%s",
+             pz_test_src("meshes/funnel/funnel.yaml"));
+    snprintf(model, sizeof model, "%s/base", dir);
+    snprintf(args, sizeof args, "-q fe %s -o %s", casep, model);
+    if (pz_test_run_cli("", args, out, sizeof out) != 0)
+        fail_msg("piezoshell %s: %s", args, out);
+    snprintf(args, sizeof args, "-q reduce %s -o %s", casep, model);
+    if (pz_test_run_cli("", args, out, sizeof out) != 0)
+        fail_msg("piezoshell %s: %s", args, out);
+    rt_paper_registry(c, &reg);
+    m2 = rt_paper_run(c, reg, casep, model, dir, "e2", e2, 3);
+    m3 = rt_paper_run(c, reg, casep, model, dir, "e3", e3, 3);
+    print_message("funnel, three sines: f1 design %.4g at the points (S2L "
+                  "%.4g, truth radius %.6f); f1-f3 design %.4g (S2L %.4g, "
+                  "radius %.6f)\n", m2.measurement_ratio, m2.amplitude_ratio,
+                  m2.spectral_radius, m3.measurement_ratio,
+                  m3.amplitude_ratio, m3.spectral_radius);
+    assert_true(m2.spectral_radius < 1.0);
+    assert_true(m3.spectral_radius < 1.0);
+    assert_true(m2.measurement_ratio > 0.0);
+    /* the f1-f3 design beats the f1 design at the measurement points */
+    assert_true(m3.measurement_ratio < m2.measurement_ratio);
+    pz_registry_free(c, &reg);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_nominal_funnel,
+                                        pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_three_sines_funnel,
                                         pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
     };

@@ -13,10 +13,15 @@ if(TARGET pz_codegen)
   get_target_property(_rt_cg_stage pz_codegen PZ_PROVIDES_STAGE)
   if(_rt_dsn_stage AND _rt_cg_stage)
     list(APPEND PZ_UNITS_runtime paper)
+    # rt_paper_run.c: one paper experiment through the stages, shared by
+    # paper (synthetic) and funnel (the case's three-sine comparison)
+    set(PZ_EXTRA_runtime_paper ${CMAKE_CURRENT_LIST_DIR}/rt_paper_run.c)
     # funnel: the nominal case on the funnel through the whole command
-    # (fe ... sim, gmsh), ~10 s
+    # (fe ... sim, gmsh) and the case's three-sine comparison of the f1
+    # and f1-f3 designs (fe, reduce, two design -> codegen -> sim)
     if(TARGET pz_fe AND TARGET pz_reduce)
       list(APPEND PZ_UNITS_runtime funnel)
+      set(PZ_EXTRA_runtime_funnel ${CMAKE_CURRENT_LIST_DIR}/rt_paper_run.c)
     endif()
   endif()
   set(PZ_EXTRA_runtime_gen ${CMAKE_CURRENT_SOURCE_DIR}/support/rt_refctrl.c)
