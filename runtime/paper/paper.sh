@@ -204,6 +204,20 @@ R="$OUT/report.md"
         echo "- Pairs: A2R-S2L (e3, $(pct "$r3")) does NOT beat A2R-S1R (e4, $(pct "$r4"))"
         echo "  at the measurement points: the paper's ordering does not hold here."
     fi
+    for e in e3 e4; do
+        m="$OUT/$e/sim/metrics.yaml"
+        if [ "$(val "$m" closed_loop_stable)" = "false" ]; then
+            echo "  $e's loop is unstable on the truth model (radius"
+            echo "  $(val "$m" spectral_radius | awk '{printf "%.6f", $1}'), the worst pole at $(mval "$OUT/$e/design/manifest.yaml" data.truth.worst_pole_freq_hz | awk '{printf "%.1f", $1}') Hz): its ratio"
+            echo "  is that of a slowly growing loop over the window, and design.truth_check"
+            echo "  refuses the pair in a normal run; the pair table below shows its modal"
+            echo "  drive and observation."
+        fi
+    done
+    echo "- Why, from the model: the modal drive and observation table below"
+    echo "  (\"Pairs\"): the pairs share A2R, so they differ only in how their"
+    echo "  sensor sees each mode (the last column, S1R against S2L), and the"
+    echo "  shaker column says which modes the excitation drives at all."
     fi
     echo "- The feedback-sensor ratios of e3 and e4 are at different sensors and are"
     echo "  not comparable with each other; the measurement points decide."
@@ -278,6 +292,23 @@ R="$OUT/report.md"
         echo
         echo '```'
         python3 "$HERE/why.py" "$OUT/e2" "$OUT/e3" || echo "(why.py failed)"
+        echo '```'
+    fi
+    if [ -f "$OUT/base/reduce/truth/B.mtx" ] && command -v python3 >/dev/null; then
+        echo
+        echo "## Pairs: modal drive and observation (runtime/paper/pairs.py)"
+        echo
+        echo "Per truth-model mode near the design band: the shaker's modal force"
+        echo "|phi' f| [N per unit modal coordinate], A2R's modal drive |phi' b|,"
+        echo "each sensor's observation |c phi| [V per unit modal displacement] and"
+        echo "the pair's modal loop gain |phi' b| |c phi| (reduce/truth/ E, B, C, the"
+        echo "matrices sim and design use; participation.yaml's drive_abs and"
+        echo "sense_abs).  A mode the shaker does not drive is not excited by the"
+        echo "tones; a mode the pair barely drives or sees is rejected slowly or not"
+        echo "at all."
+        echo
+        echo '```'
+        python3 "$HERE/pairs.py" "$OUT/base/reduce" A2R S2L S1R || echo "(pairs.py failed)"
         echo '```'
     fi
     PART="$OUT/base/reduce/participation.yaml"
