@@ -30,9 +30,11 @@
  *    linearly (the loop the L1 bound is for): |z_i| reaches at least 0.9
  *    of its bound (so it is the worst case) and no state saturates;
  *    (b) at full amplitude through the amplifier clamp and the
- *    internal-model hold (the funnel's linear worst case needs 5-7x the
- *    200 V limit): no state saturates (the stage's x4 headroom,
- *    codegen/src/scale.c; measured peaks up to 2.3x the linear bound);
+ *    internal-model hold (the funnel's linear worst case needs 4-9x the
+ *    200 V limit: the linear loop passes 0.11-0.25 of it): no state
+ *    saturates (the stage's x4 headroom, codegen/src/scale.c; measured
+ *    peaks up to 1.7x the linear bound; this test's messages, 2026-12-13,
+ *    shaker at 67.5 deg; 5-7x and 2.3x on an earlier funnel model);
  *  - the internal-model poles exactly on the unit circle in the emitted
  *    integer coefficients (<prefix>_model.txt): the magic circle
  *    x1 += c1 x2, x2 += c2 x1_new has the matrix [1 c1; c2 1 + c1 c2],
@@ -45,8 +47,9 @@
  * "Word lengths"); the simulation must confirm the refusal (measured: a
  * tone or the broadband residual misses its bar on all four designs).
  * design.truth_check = warn: the 10 kHz funnel designs spill over on the
- * 25-mode truth model (closed-loop radius 1.0004-1.0006, design stage's
- * report); codegen's acceptance is against the double design plant, as
+ * 25-mode truth model (closed-loop radius 1.00008 for order 8, 1.00062 for
+ * order 12, worst poles at 68.8 and 69.8 Hz: `piezoshell design` on the
+ * case with design.T=1.0e-4, 2026-12-13); codegen's acceptance is against the double design plant, as
  * the issue states, not against the truth model (the sim stage's part).
  * CPU: about 16 s (fe + reduce, four designs, 20 codegen runs, 24
  * harness builds and runs, the worst-case runs): not "long". */

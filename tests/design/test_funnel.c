@@ -56,8 +56,12 @@ typedef struct {
     int mismatch;         /* 1: also check the +-2 % plant mismatch; 2:
                              measure and print it only (companion form:
                              the paper's Q = I in those coordinates is a
-                             high-gain design that +2 % destabilizes on
-                             the funnel, radius 1.0027 for order 8)      */
+                             high-gain design that +2 % destabilized on
+                             an earlier funnel model, radius 1.0027 for
+                             order 8; on the case with the shaker at 67.5
+                             deg all four perturbed companion loops are
+                             stable, 0.99822-0.99957, this test's
+                             messages of 2026-12-13)                     */
     int may_refuse;       /* 1: exit 2 naming design.T is acceptable     */
 } design_case;
 
