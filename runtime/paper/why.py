@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """why.py: per-tone, per-point amplitudes of a paper experiment, to explain
 its fixed-window RMS ratios (issue 7; docs/sim.md "Why the f1-f3 design
-does not win on the funnel").
+did not win on the funnel with the shaker at 90 deg").
 
     python3 runtime/paper/why.py OUT/e2 [OUT/e3 ...]
 
