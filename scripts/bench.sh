@@ -39,17 +39,27 @@ if grep -q '^|' "$fe_tab" && grep -q '<!-- bench_fe: begin' bench/fe/results.md;
     !skip' bench/fe/results.md >bench/fe/results.md.new && mv bench/fe/results.md.new bench/fe/results.md
 fi
 if command -v ccx >/dev/null; then PIEZOSHELL=$BUILD/bin/piezoshell step fe-calculix bench/fe/ccx_funnel.sh; fi
-# reduce: our Lanczos vs scipy eigsh on the same K, M
+# reduce: our block Lanczos vs single-vector Spectra and scipy eigsh on the
+# same K, M (bench/reduce/results.md: the shell panels of shellmodel.py)
 if [ "$quick" = 1 ]; then step reduce "$py" bench/reduce/bench.py --build "$BUILD" --dof 20000 --k 20
 else step reduce "$py" bench/reduce/bench.py --build "$BUILD" --dof 100000 --k 20 50; fi
-# ... and on the funnel refined by fe (issue 4 names it): about 1e5 DOF at
-# lc 0.010 (quick: 2.6e4 at lc 0.02); table in bench/reduce/funnel.md
-if [ "$quick" = 1 ]; then funnel_lc=0.02; else funnel_lc=0.010; fi
-fdir=$(mktemp -d)
-if step reduce-funnel-fe "$BUILD/bin/piezoshell" -q fe meshes/funnel/funnel.yaml --set geometry.lc=$funnel_lc -o "$fdir"; then
-  step reduce-funnel "$py" bench/reduce/bench.py --build "$BUILD" --K "$fdir/fe/K.mtx" --M "$fdir/fe/M.mtx" --k 20 50 --out bench/reduce/funnel.md
-fi
-rm -rf "$fdir"
+# ... and on the funnel refined by fe (issue 4 names it), table in
+# bench/reduce/funnel.md: about 1e5 DOF at lc 0.010 with scipy, then 3.6e5
+# at lc 0.005 without it (scipy's SuperLU needs 2.2 GB at 1e5 DOF on the
+# funnel and grows faster than n: it does not fit this 24 GB machine at
+# 4e5); quick: 2.6e4 DOF at lc 0.02 only
+if [ "$quick" = 1 ]; then funnel_lcs="0.02"; else funnel_lcs="0.010 0.005"; fi
+append=""
+for lc in $funnel_lcs; do
+  fdir=$(mktemp -d)
+  noscipy=""; [ "$lc" = 0.005 ] && noscipy="--no-scipy --repeat 2"
+  if step reduce-funnel-fe-$lc "$BUILD/bin/piezoshell" -q fe meshes/funnel/funnel.yaml --set geometry.lc=$lc -o "$fdir"; then
+    # shellcheck disable=SC2086
+    step reduce-funnel-$lc "$py" bench/reduce/bench.py --build "$BUILD" --K "$fdir/fe/K.mtx" --M "$fdir/fe/M.mtx" --name "funnel, lc $lc" --k 20 50 --out bench/reduce/funnel.md $append $noscipy
+    append="--out-append"
+  fi
+  rm -rf "$fdir"
+done
 # design: DARE vs scipy solve_discrete_are
 step design "$py" bench/design/run.py "$BUILD"
 # codegen: instructions per step of the funnel's order-8 and order-12

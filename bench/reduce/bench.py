@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
-"""bench.py: the reduce benchmark -- our shift-invert Lanczos (Spectra on a
-CHOLMOD LL', rd_modes_compute) against scipy's eigsh(K, k, M, sigma)
-(ARPACK on a SuperLU factorization), on the same K and M, in the same run.
+"""bench.py: the reduce benchmark -- our shift-invert Lanczos
+(rd_modes_compute: block Lanczos on a CHOLMOD LL', the default) against two
+peers on the same K and M in the same run: the single-vector path
+(rd_modes_compute with block = 0: Spectra's SymEigsSolver on the same
+factor) and scipy's eigsh(K, k, M, sigma) (ARPACK on a SuperLU
+factorization).
 
 Models: K.mtx/M.mtx given with --K/--M (fe's exports of the refined
 funnel, when they exist), or the 6-DOF-per-node shell-like panel of
@@ -17,7 +20,8 @@ rd_bench is compiled from rd_bench.c against a configured build tree
 (--build, default build-reduce): its libpz_reduce.a and libpz_core.a.
 
 usage: bench.py [--dof 100000 ...] [--k 20 ...] [--K K.mtx --M M.mtx]
-                [--build DIR] [--no-scipy] [--out results.md]
+                [--build DIR] [--no-scipy] [--no-single] [--out results.md]
+                [--name NAME] [--repeat N]
 """
 import argparse
 import json
@@ -140,6 +144,12 @@ def main():
     ap.add_argument("--M")
     ap.add_argument("--build", default=os.path.join(ROOT, "build-reduce"))  # needs pz_reduce built
     ap.add_argument("--no-scipy", action="store_true")
+    ap.add_argument("--no-single", action="store_true",
+                    help="skip the single-vector peer (block = 0)")
+    ap.add_argument("--block", type=int, default=-1,
+                    help="ours: rd_modes_opts.block (-1: automatic)")
+    ap.add_argument("--name", default="fe export",
+                    help="model name in the table (with --K/--M)")
     ap.add_argument("--out", default=os.path.join(HERE, "results.md"))
     ap.add_argument("--out-append", action="store_true",
                     help="add the rows to those of an earlier run (results.json)")
@@ -161,7 +171,7 @@ def main():
     models = []
     tmp = tempfile.mkdtemp(prefix="rdbench")
     if a.K:
-        models.append(("fe export", a.K, a.M))
+        models.append((a.name, a.K, a.M))
     else:
         for d in a.dof:
             out = os.path.join(tmp, f"panel{d}")
@@ -177,13 +187,20 @@ def main():
         for k in a.k:
             load = os.getloadavg()[0]
             best = None
+            best_sg = None
             best_sc = None
+            drv = lambda blk: wrap_rss([exe, kp, mp, str(k), "0", "1e-6",
+                                        "1" if a.free else "0", str(blk)])
             for rep in range(a.repeat):         # interleaved, minimum kept
-                out, wall = run_measured(wrap_rss([exe, kp, mp, str(k), "0", "1e-6",
-                                                   "1" if a.free else "0"]), env)
+                out, wall = run_measured(drv(a.block), env)
                 o1 = last_json(out)
                 if best is None or o1["t_total"] < best["t_total"]:
                     best = o1
+                if not a.no_single:
+                    out, wall = run_measured(drv(0), env)
+                    g1 = last_json(out)
+                    if best_sg is None or g1["t_total"] < best_sg["t_total"]:
+                        best_sg = g1
                 if not a.no_scipy:
                     out, wall = run_measured(wrap_rss([sys.executable, os.path.abspath(__file__),
                                                        "--scipy-worker", kp, mp, str(k),
@@ -201,13 +218,27 @@ def main():
                    "load": load, "repeat": a.repeat,
                    "nruns": ours["nruns"],
                    "ours_t": ours["t_total"],
-                   "ours_eig_t": ours["t_factor"] + ours["t_lanczos"],
+                   "ours_eig_t": ours["t_total"] - ours["t_inertia"],
+                   "t_factor": ours["t_factor"],
                    "t_inertia": ours["t_inertia"],
                    "t_solve": ours.get("t_solve", 0.0),
                    "ours_rss": ours["child_maxrss_kb"] / 1024,
                    "ours_res": ours["max_resid"], "nops": ours["nops"],
                    "kmf_mb": mem_kmf, "sigma": sigma,
                    "f_ours": ours["freq_hz"]}
+            row["block"] = ours.get("block", -1)
+            row["ours_nops"] = ours["nops"]
+            if best_sg is not None:
+                g = best_sg
+                row.update({"single_t": g["t_total"],
+                            "single_eig_t": g["t_total"] - g["t_inertia"],
+                            "single_solve": g["t_solve"],
+                            "single_nops": g["nops"],
+                            "single_rss": g["child_maxrss_kb"] / 1024,
+                            "single_res": g["max_resid"]})
+                row["fdiff_single"] = max(abs(x - y) / y for x, y in
+                                          zip(ours["freq_hz"], g["freq_hz"])
+                                          if y > 1e-2)
             if best_sc is not None:
                 import math
                 sc = best_sc
@@ -230,58 +261,57 @@ def main():
 
 def write_md(path, rows):
     import platform
-    lines = ["# reduce benchmark: shift-invert Lanczos vs scipy eigsh", "",
+    lines = ["# reduce benchmark: block shift-invert Lanczos against single-vector Spectra and scipy eigsh", "",
              f"Machine: {platform.processor() or platform.machine()}, "
              f"{os.cpu_count()} cores; OPENBLAS/OMP threads: "
              f"{os.environ.get('OPENBLAS_NUM_THREADS', '2')}. "
              "Written by bench/reduce/bench.py (same K, M, sigma, run after "
-             "run). Ours: `rd_modes_compute` (CHOLMOD supernodal LL' of "
-             "K - sigma M, Spectra SymEigsSolver on L^-1 P M P' L^-T, one inverse-iteration "
-             "polish, Rayleigh-Ritz, the MUMPS inertia count and all checks); "
-             "'eig' is factorization + Lanczos only, 'inertia' the MUMPS count "
-             "that proves no mode is missed. scipy: `eigsh(K, k, M, sigma, "
-             "tol=1e-10)` (ARPACK, SuperLU), time of the call only (matrices "
-             "already read). Residual: max over pairs of "
-             "||K phi - lambda M phi|| / (||K phi|| + |lambda| ||M phi||) "
-             "(the backward error for rigid-body modes, as reduce/modes.h), "
-             "computed the same way for both solvers. "
-             "Memory: peak RSS of the process; 'K+M+L' the bytes of K, M "
-             "and the Cholesky factor. 'load': the 1-minute load average "
-             "when the row started (other engineers share the 2 cores: "
-             "absolute times vary by 2x between rows; the ratio is taken "
-             "run after run; with 'repeat' > 1 each solver ran that many times, "
-             "interleaved, and the fastest run is shown). 'kept' > k: a degenerate partner of the k-th "
-             "mode kept too.", "",
-             "| model | DOF | load | runs | k (kept) | ours total s | ours eig s | of which solves s | inertia s | scipy s "
-             "| ratio scipy/ours | ours RSS MB | K+M+L MB | scipy RSS MB "
-             "| ours residual | scipy residual | max rel. freq. diff |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "run). Ours: `rd_modes_compute` with its default, block "
+             "Lanczos (reduce/src/block.c) in blocks of p on the CHOLMOD "
+             "supernodal LL' of K - sigma M, then one inverse-iteration "
+             "polish, Rayleigh-Ritz, the MUMPS inertia count and all checks. "
+             "Single: the same with block = 0, Spectra's single-vector "
+             "SymEigsSolver on the same factor and operator (the issue's "
+             "'single-vector Spectra + CHOLMOD'). 'solve' = total less the "
+             "MUMPS inertia count (which proves no mode is missed; the peers "
+             "have none): factorization, Lanczos, polish, Rayleigh-Ritz and "
+             "the checks. scipy: `eigsh(K, k, M, sigma, tol=1e-10)` (ARPACK, "
+             "SuperLU), time of the call only (matrices already read). "
+             "Residual: max over pairs of "
+             "||K phi - lambda M phi|| / (||K phi|| + |lambda| ||M phi||), "
+             "computed the same way for all. Memory: peak RSS of the "
+             "process; 'K+M+L' the bytes of K, M and the Cholesky factor. "
+             "'load': the 1-minute load average when the row started (other "
+             "engineers share the 2 cores; with 'runs' > 1 the solvers ran "
+             "that many times, interleaved, and the fastest run is shown). "
+             "'kept' > k: a degenerate partner of the k-th mode kept too.", "",
+             "| model | DOF | load | runs | k (kept) | p | ours total s | ours solve s (factor) | vectors ours / single "
+             "| single solve s | ratio ours/single (solve) | scipy s | ratio scipy/ours (total) "
+             "| ours RSS MB | K+M+L MB | RSS / (K+M+L) | single RSS MB | scipy RSS MB "
+             "| residual ours / single / scipy | max rel. freq. diff single, scipy |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    f = lambda v, fmt: (fmt.format(v) if v is not None else "-")
     for r in rows:
-        sc = "scipy_t" in r
-        lines.append("| {} | {} | {:.1f} | {} | {} ({}) | {:.2f} | {:.2f} | {} | {:.2f} | {} | {} | {:.0f} | {:.0f} | {} | {:.1e} | {} | {} |".format(
-            r["model"], r["n"], r.get("load", 0.0), r.get("repeat", 1), r["k"], r.get("kept", r["k"]), r["ours_t"], r["ours_eig_t"],
-            f"{r['t_solve']:.2f}" if r.get("t_solve") else "-", r["t_inertia"],
-            f"{r['scipy_t']:.2f}" if sc else "-",
-            f"{r['scipy_t'] / r['ours_t']:.1f}" if sc else "-",
-            r["ours_rss"], r["kmf_mb"],
-            f"{r['scipy_rss']:.0f}" if sc else "-", r["ours_res"],
-            f"{r['scipy_res']:.1e}" if sc else "-",
-            f"{r['fdiff']:.1e}" if sc else "-"))
-    lines += ["", "Targets of issue 4 and where this stands: 7x faster than "
-              "scipy's eigsh -- not reached with single-vector Lanczos (1.7-2.8x at 1e5 DOF "
-              "here, where scipy itself is twice as fast as in the issue's "
-              "measurement); the solves are most of the time, so the next "
-              "step is the block shift-invert method with CHOLMOD's "
-              "multiple-right-hand-side solves, also needed for the 0.6x "
-              "(k = 20) / 0.5x (k = 50) targets against single-vector "
-              "Spectra + CHOLMOD at 4e5 DOF. Peak memory within 2x of "
-              "K + M + L: yes at k = 20 (1.7x at 1e5 DOF, 2.0x at 4e5), not at k = 50 "
-              "(2.6x: the n x 101 Lanczos basis and the vectors). scipy was "
-              "not run at 4e5 DOF (the issue measured 15 GB; the machine is "
-              "shared). Not yet measured: the funnel refined to 1e5 / 4e5 "
-              "DOF (fe exports).", ""]
-    with open(path, "w") as f:
-        f.write("\n".join(lines))
+        g = r.get
+        lines.append("| " + " | ".join([
+            r["model"], str(r["n"]), f"{g('load', 0.0):.1f}", str(g("repeat", 1)),
+            f"{r['k']} ({g('kept', r['k'])})", str(g("block", "-")),
+            f"{r['ours_t']:.2f}",
+            f"{r['ours_eig_t']:.2f} ({g('t_factor', 0.0):.2f})",
+            f"{g('ours_nops', g('nops', 0))} / {g('single_nops', '-')}",
+            f(g("single_eig_t"), "{:.2f}"),
+            f(g("single_eig_t") and r["ours_eig_t"] / g("single_eig_t"), "{:.2f}"),
+            f(g("scipy_t"), "{:.2f}"),
+            f(g("scipy_t") and g("scipy_t") / r["ours_t"], "{:.1f}"),
+            f"{r['ours_rss']:.0f}", f"{r['kmf_mb']:.0f}",
+            f"{r['ours_rss'] / r['kmf_mb']:.2f}",
+            f(g("single_rss"), "{:.0f}"), f(g("scipy_rss"), "{:.0f}"),
+            f"{r['ours_res']:.1e} / " + f(g("single_res"), "{:.1e}") + " / " +
+            f(g("scipy_res"), "{:.1e}"),
+            f(g("fdiff_single"), "{:.1e}") + ", " + f(g("fdiff"), "{:.1e}")]) + " |")
+    lines.append("")
+    with open(path, "w") as fh:
+        fh.write("\n".join(lines))
 
 
 if __name__ == "__main__":

@@ -3,7 +3,8 @@
  *
  * usage: rd_bench K.mtx M.mtx k [sigma] [tol] [free] [block] [ncv]
  *   block: rd_modes_opts.block (0: single-vector Spectra; default: the
- *   library's, RD_BLOCK_DEFAULT)
+ *   library's, RD_BLOCK_AUTO = -1); ncv: rd_modes_opts.ncv.
+ * RD_BENCH_LOG set: the library's -v lines (time breakdown) on stderr.
  * Prints one line of JSON: n, k, the frequencies, the times (total and by
  * part), solves, residual, M-orthonormality error, factor size and peak RSS.
  */
@@ -14,6 +15,13 @@
 
 #include "core/mm.h"
 #include "reduce/modes.h"
+
+static void log_line(int level, const char *line, void *data)
+{
+    (void)level;
+    (void)data;
+    fprintf(stderr, "%s\n", line);
+}
 
 static double now(void)
 {
@@ -38,6 +46,10 @@ int main(int argc, char **argv)
     }
     pz_ctx_init(&c);
     pz_suitesparse_install(&c);
+    if (getenv("RD_BENCH_LOG") != NULL) {  /* the breakdown lines (-v) */
+        c.verbosity = 2;
+        c.log = log_line;
+    }
     t0 = now();
     st = pz_mm_read_sparse(&c, argv[1], &K);
     if (st == PZ_OK) st = pz_mm_read_sparse(&c, argv[2], &M);
@@ -68,7 +80,7 @@ int main(int argc, char **argv)
            " \"freq_hz\": [",
            md->n, md->r, t_read, md->t_total, md->t_factor, md->t_lanczos,
            md->t_solve,
-           md->t_inertia, o.block, md->nops, md->nruns, md->sigma, md->max_resid,
+           md->t_inertia, md->block, md->nops, md->nruns, md->sigma, md->max_resid,
            md->orth, md->factor_nnz, (long long)K->p[K->n],
            (long long)M->p[M->n], ru.ru_maxrss);
     for (int i = 0; i < md->r; i++)

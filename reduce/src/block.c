@@ -74,7 +74,7 @@ typedef struct rd_block_ws {
     int n, p;
     double *t1, *t2;            /* n x p each                              */
     double *hq;                 /* nq x p                                  */
-    double t_solve;
+    double t_solve, t_m, t_gs;
     long nops;
     unsigned long long seed;
 } rd_block_ws;
@@ -114,15 +114,18 @@ static int rd_block_apply(rd_block_ws *w, const double *X, double *Y, int p)
     int st = rd_factor_solve_sys(w->F, RD_SOLVE_LT, X, w->t1, p);
     w->t_solve += rd_block_now() - t;
     if (st != PZ_OK) return st;
+    t = rd_block_now();
     for (int c = 0; c < p; c++)                       /* zr = (P' t1)'      */
         for (int k = 0; k < n; k++)
             zr[(size_t)(perm != NULL ? perm[k] : k) * (size_t)p + (size_t)c] =
                 w->t1[(size_t)c * (size_t)n + (size_t)k];
+    t = rd_block_now();
     rd_sparse_mm_rm(M, p, zr, yr, 0);                 /* yr = (M z)'        */
     for (int c = 0; c < p; c++)                       /* t1 = P (M z)       */
         for (int k = 0; k < n; k++)
             w->t1[(size_t)c * (size_t)n + (size_t)k] =
                 yr[(size_t)(perm != NULL ? perm[k] : k) * (size_t)p + (size_t)c];
+    w->t_m += rd_block_now() - t;
     t = rd_block_now();
     st = rd_factor_solve_sys(w->F, RD_SOLVE_L, w->t1, Y, p);
     w->t_solve += rd_block_now() - t;
@@ -206,7 +209,8 @@ int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
     int mmax = in->ncv, ld, conv = 0, nd;
     double *V = NULL, *W = NULL, *H = NULL, *S = NULL, *theta = NULL;
     double *R = NULL, *h = NULL, *hw = NULL, *tau = NULL, *Qd = NULL;
-    double *chunk = NULL, thmax = 0.0;
+    double *chunk = NULL, thmax = 0.0, t_it, t_start = rd_block_now();
+    int nrestart = 0;
     rd_block_ws w;
     pz_mat *Phi = NULL;
 
@@ -302,6 +306,7 @@ int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
         if (st != PZ_OK) goto done;
         /* H(0:m, m-p:m) = V' W, W <- W - V V' W */
         memset(h, 0, (size_t)m * (size_t)p * sizeof *h);
+        t_it = rd_block_now();
         rd_block_cgs2(n, m, p, V, W, h, hw);
         for (int j = 0; j < p; j++)
             for (int i = 0; i < m; i++) {
@@ -321,6 +326,7 @@ int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
         /* W = Q R; a rank-deficient W (an invariant subspace) is refilled */
         small = 64.0 * DBL_EPSILON * thmax;
         st = rd_block_qr(c, &w, m, V, W, R, small, tau, hw);
+        w.t_gs += rd_block_now() - t_it;
         if (st != PZ_OK) goto done;
         /* Ritz pairs of H(0:m, 0:m), theta descending */
         for (int j = 0; j < m; j++)
@@ -374,6 +380,7 @@ int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
         }
         if (it == in->maxit) break;
         /* thick restart: keep the l leading Ritz vectors */
+        nrestart++;
         l = nev + p;
         if (l > m - p) l = m - p;
         for (int r0 = 0; r0 < n; r0 += RD_BLOCK_ROWS) {
@@ -438,6 +445,10 @@ int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
     *Vout = Phi;
     Phi = NULL;
     *nconv = conv;
+    pz_log(c, 2, "reduce: block Lanczos, blocks of %d, basis %d: %ld vectors,"
+           " %d restarts, %.2f s (solves %.2f s, M and permutations %.2f s,"
+           " Gram-Schmidt and QR %.2f s)", p, mmax, w.nops, nrestart,
+           rd_block_now() - t_start, w.t_solve, w.t_m, w.t_gs);
 done:
     *t_solve = w.t_solve;
     pz_mat_free(c, &Phi);

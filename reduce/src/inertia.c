@@ -73,6 +73,11 @@ int rd_inertia_count(pz_ctx *c, const pz_sparse *A, int64_t *neg)
     id.ICNTL(4) = 0;
     id.ICNTL(13) = 1;                    /* no ScaLAPACK root: exact count  */
     id.ICNTL(24) = 0;                    /* no null-pivot detection         */
+    id.ICNTL(31) = 1;                    /* discard the factors as they are
+                                            made: only the inertia is read
+                                            (MUMPS 5 user's guide, ICNTL(31)),
+                                            so the peak memory is the active
+                                            fronts, not the whole factor    */
     id.ICNTL(7) = 2;                     /* AMF ordering: measured on the
                                             1e5-DOF shell panel, 0.6 s against
                                             6.9 s for the automatic choice

@@ -53,7 +53,7 @@ void rd_modes_opts_init(rd_modes_opts *o)
     o->tol = 1e-6;
     o->lanczos_tol = 1e-10;
     o->maxit = 1000;
-    o->block = RD_BLOCK_DEFAULT;
+    o->block = RD_BLOCK_AUTO;
     o->max_restarts = 3;
 }
 
@@ -223,10 +223,10 @@ static int rd_check_opts(pz_ctx *c, const rd_modes_opts *o)
     if (!(o->lanczos_tol > 0.0 && o->lanczos_tol < 1.0))
         return PZ_ERROR(c, PZ_ERR_INPUT, "lanczos_tol = %g: must be in (0, 1)",
                         o->lanczos_tol);
-    if (o->block < 0 || o->block > RD_BLOCK_MAX)
+    if ((o->block < 0 && o->block != RD_BLOCK_AUTO) || o->block > RD_BLOCK_MAX)
         return PZ_ERROR(c, PZ_ERR_INPUT, "block = %d: the block size must be"
-                        " 0 (single-vector Lanczos) to %d", o->block,
-                        RD_BLOCK_MAX);
+                        " 0 (single-vector Lanczos) to %d, or automatic (%d)",
+                        o->block, RD_BLOCK_MAX, RD_BLOCK_AUTO);
     if (o->maxit < 1 || o->max_restarts < 0 || o->ncv < 0)
         return PZ_ERROR(c, PZ_ERR_INPUT, "maxit = %d, max_restarts = %d,"
                         " ncv = %d: out of range", o->maxit, o->max_restarts,
@@ -268,7 +268,7 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
     long nb = 0, cnt = 0;
     rd_factor *F = NULL;
     pz_mat *Phi = NULL, *KPhi = NULL, *MPhi = NULL, *V = NULL, *T = NULL;
-    double *lam = NULL, *lrun = NULL, *ak = NULL, *am = NULL;
+    double *lam = NULL, *lrun = NULL, *ak = NULL, *am = NULL, *sgn = NULL;
     rd_modes *R = NULL;
     int *keep = NULL;
 
@@ -373,7 +373,7 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         in.nev = nev;
         in.ncv = o->ncv > 0 ? o->ncv : (2 * nev + 1 > nev + 20 ? 2 * nev + 1
                                                                 : nev + 20);
-        in.block = o->block;
+        in.block = o->block == RD_BLOCK_AUTO ? RD_BLOCK_SIZE(nev) : o->block;
         /* blocks need room: the basis and its residual block within the
          * n - nf dimensions left by the deflated vectors */
         if (in.block > 0 && n - nf < nev + 3 * in.block) in.block = 0;
@@ -426,7 +426,7 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
                           o->maxit, sigma, in.ncv);
             goto done;
         }
-        /* Phi <- [Phi V], then Rayleigh-Ritz on the lot */
+        /* Phi <- [Phi V] */
         st = rd_hcat(c, Phi, V, &T);
         if (st != PZ_OK) goto done;
         pz_mat_free(c, &Phi);
@@ -436,16 +436,15 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         nf = Phi->n;
         pz_mat_free(c, &KPhi);
         pz_mat_free(c, &MPhi);
-        st = pz_mat_new(c, n, nf, &KPhi);
-        if (st == PZ_OK) st = pz_mat_new(c, n, nf, &MPhi);
-        if (st != PZ_OK) goto done;
-        st = rd_mat_mm(c, K, Phi, KPhi);
+        st = pz_mat_new(c, n, nf, &MPhi);
         if (st == PZ_OK) st = rd_mat_mm(c, M, Phi, MPhi);
-        if (st == PZ_OK) st = rd_rayleigh_ritz(c, Phi, KPhi, MPhi, lam);
         if (st != PZ_OK) goto done;
 
         /* One step of inverse iteration on every vector found, Phi <- (K -
-         * sigma M)^{-1} M Phi (one block solve), then Rayleigh-Ritz again.
+         * sigma M)^{-1} M Phi (one block solve), then Rayleigh-Ritz on the
+         * lot (the solve acts column by column, so no Rayleigh-Ritz is
+         * needed before it; K Phi is made only after it, which keeps one
+         * n x nf block fewer alive during the solve).
          * Spectra's test bounds the residual of the shift-inverted
          * operator; in K phi - lambda M phi the vector's remaining
          * components along high modes are amplified by up to omega_max^2 /
@@ -454,7 +453,8 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         st = rd_factor_solve(F, MPhi->x, Phi->x, nf);
         if (st != PZ_OK) goto done;
         R->nops += nf;
-        st = rd_mat_mm(c, K, Phi, KPhi);
+        st = pz_mat_new(c, n, nf, &KPhi);
+        if (st == PZ_OK) st = rd_mat_mm(c, K, Phi, KPhi);
         if (st == PZ_OK) st = rd_mat_mm(c, M, Phi, MPhi);
         if (st == PZ_OK) st = rd_rayleigh_ritz(c, Phi, KPhi, MPhi, lam);
         if (st != PZ_OK) goto done;
@@ -544,9 +544,10 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
     st = pz_mat_new(c, n, r, &R->Phi);
     if (st != PZ_OK) goto done;
     R->resid_floor = (double *)pz_malloc(c, (size_t)r, sizeof(double));
+    sgn = (double *)pz_malloc(c, (size_t)r + 1, sizeof *sgn);
     ak = (double *)pz_malloc(c, (size_t)n * RD_MM_CHUNK, sizeof *ak);
     am = (double *)pz_malloc(c, (size_t)n * RD_MM_CHUNK, sizeof *am);
-    if (R->resid_floor == NULL || ak == NULL || am == NULL) {
+    if (R->resid_floor == NULL || ak == NULL || am == NULL || sgn == NULL) {
         st = PZ_ERR_NOMEM;
         goto done;
     }
@@ -561,9 +562,14 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
                      *mp = &PZ_AT(MPhi, 0, j);
         double fl = 0.0, den;
         const double *akv, *amv;
+        /* a rigid-body mode's eigenvalue is 0: what the solver returns is
+         * rounding noise of either sign (about 1e-16 max K_jj/M_jj), and
+         * its sign would decide whether the mode gets damping (ss.c) */
+        if (fabs(l) <= RD_RIGID_RTOL * rmax) l = 0.0;
         for (int i = 0; i < n; i++)
             if (fabs(src[i]) > amax) { amax = fabs(src[i]); imax = i; }
         sg = src[imax] < 0.0 ? -1.0 : 1.0;
+        sgn[k] = sg;
         if (k % RD_MM_CHUNK == 0) {
             /* |K| |phi|, |M| |phi| for this and the next kept vectors (a
              * pass over K and M per RD_MM_CHUNK of them) */
@@ -602,8 +608,13 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         pz_mat *MP = NULL, *G = NULL;
         st = pz_mat_new(c, n, r, &MP);
         if (st == PZ_OK) {
-            st = rd_mat_mm(c, M, R->Phi, MP);
-            if (st == PZ_OK) st = pz_mat_mul(c, 1, 0, R->Phi, MP, &G);
+            /* M phi_k = s_k M Phi(:, keep[k]), s_k the sign given to phi_k
+             * above: no new product with M */
+            for (int k = 0; k < r; k++) {
+                const double *mp = &PZ_AT(MPhi, 0, keep[k]);
+                for (int i = 0; i < n; i++) PZ_AT(MP, i, k) = sgn[k] * mp[i];
+            }
+            st = pz_mat_mul(c, 1, 0, R->Phi, MP, &G);
         }
         if (st == PZ_OK)
             for (int j = 0; j < r; j++)
@@ -633,6 +644,11 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         goto done;
     }
     R->t_total = rd_now() - t0;
+    pz_log(c, 2, "reduce: %d modes of %d DOFs in %.2f s: factor %.2f s,"
+           " Lanczos %.2f s (solves %.2f s), inertia %.2f s, Rayleigh-Ritz,"
+           " polish and checks %.2f s", r, n, R->t_total, R->t_factor,
+           R->t_lanczos, R->t_solve, R->t_inertia,
+           R->t_total - R->t_factor - R->t_lanczos - R->t_inertia);
     *modes = R;
     R = NULL;
     st = warned;
@@ -648,6 +664,7 @@ done:
     pz_free(c, keep);
     pz_free(c, ak);
     pz_free(c, am);
+    pz_free(c, sgn);
     rd_modes_free(c, &R);
     return st;
 }

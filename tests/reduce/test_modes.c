@@ -309,9 +309,9 @@ static void test_bad_inputs(void **state)
                       PZ_ERR_INPUT, "at least one mode");
     pz_ctx_clear(c);
     opts_init(&o);
-    o.block = -1;
+    o.block = -2;
     assert_status_msg(c, rd_modes_compute(c, m.K, m.M, &o, &md),
-                      PZ_ERR_INPUT, "block = -1|block size");
+                      PZ_ERR_INPUT, "block = -2|block size");
     pz_ctx_clear(c);
     o.block = RD_BLOCK_MAX + 1;
     assert_status_msg(c, rd_modes_compute(c, m.K, m.M, &o, &md),

@@ -6,8 +6,11 @@
  * f < fmax) or by an explicit list of mode numbers (1-based positions in the
  * ascending spectrum), and then
  *   1. factors K - sigma M = L L' (sigma < 0, CHOLMOD supernodal);
- *   2. runs shift-invert Lanczos (Spectra's SymEigsSolver on the standard
- *      form L^{-1} P M P' L^{-T} of (K - sigma M)^{-1} M, lanczos.cpp);
+ *   2. runs shift-invert Lanczos on the standard form L^{-1} P M P' L^{-T}
+ *      of (K - sigma M)^{-1} M: block Lanczos with thick restarts in blocks
+ *      of opts.block vectors (block.c, the default), or Spectra's
+ *      single-vector SymEigsSolver (lanczos.cpp; opts.block = 0, and models
+ *      too small for blocks);
  *   3. counts the eigenvalues below the band edge (or just above the highest
  *      mode wanted) from the inertia of K - s M (sequential MUMPS LDL') and,
  *      when Lanczos found fewer, runs Lanczos again with the found vectors
@@ -29,6 +32,9 @@
  * last Rayleigh-Ritz polish the vectors (Spectra's test bounds the residual
  * of the shift-inverted operator, which the high modes' stiffness amplifies
  * in K phi - lambda M phi).
+ * A rigid-body mode's eigenvalue (|lambda| <= 1e-12 max K_jj/M_jj) is
+ * reported as exactly 0 (what the solver returns there is rounding noise of
+ * either sign).
  * Vectors are signed so that their largest-magnitude entry is positive
  * (deterministic artifacts).  Units: K in N/m (generalized), M in kg,
  * lambda = omega^2 in rad^2/s^2, frequencies in Hz.
@@ -36,12 +42,19 @@
 #ifndef RD_MODES_H
 #define RD_MODES_H
 
-/* Block Lanczos (rd_modes_opts.block): the default block size, the largest
- * accepted, and the default basis for nev pairs in blocks of p. */
-#define RD_BLOCK_DEFAULT 16
+/* Block Lanczos (rd_modes_opts.block): automatic block size (the
+ * default), the largest accepted, the automatic size for nev pairs and the
+ * default basis for nev pairs in blocks of p (measured on the funnel
+ * refined to 1e5 and 3.6e5 DOF, bench/reduce/results.md: blocks of 4 are
+ * fastest for 20 pairs, of 8 for 50; the block Krylov space needs more
+ * vectors the larger the block, 80 / 112 / 176 for 20 pairs in blocks of 4
+ * / 8 / 16, and the basis of 4 nev vectors holds about as many doubles as
+ * Spectra's two n x (2 nev + 1)). */
+#define RD_BLOCK_AUTO (-1)
 #define RD_BLOCK_MAX 64
+#define RD_BLOCK_SIZE(nev) ((nev) <= 24 ? 4 : (nev) <= 64 ? 8 : 16)
 #define RD_BLOCK_NCV(nev, p) \
-    ((nev) + ((nev) > 20 ? (nev) : 20) + 4 * (p))
+    (4 * (nev) > (nev) + 20 + 4 * (p) ? 4 * (nev) : (nev) + 20 + 4 * (p))
 
 #include "core/ctx.h"
 #include "core/dense.h"
@@ -75,7 +88,8 @@ typedef struct rd_modes_opts {
     int maxit;               /* Lanczos restarts per run; default 1000       */
     int block;               /* block size p of the block Lanczos method
                                 (reduce/src/block.c); 0: single-vector
-                                Spectra (lanczos.cpp); default RD_BLOCK_DEFAULT.
+                                Spectra (lanczos.cpp); RD_BLOCK_AUTO (the
+                                default): RD_BLOCK_SIZE(nev).
                                 Models too small for blocks of p (n < nev +
                                 3 p) use the single-vector path            */
     int max_restarts;        /* deflated re-runs when the inertia count finds
