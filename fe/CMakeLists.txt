@@ -4,6 +4,7 @@ add_library(pz_fe
   src/mesh.c
   src/shell.c
   src/assembly.c
+  src/part.c
   src/stage.c
   )
 add_library(piezoshell::fe ALIAS pz_fe)
