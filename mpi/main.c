@@ -328,6 +328,25 @@ static int sub_cols(pz_ctx *c, const pzm_modes *set, const rd_modes *sub,
     return PZ_OK;
 }
 
+/* Prefix a mode-selection fault with the case key's location, as reduce's
+ * stage does ("case.yaml:L:C: reduce.fmax: ..."). */
+static int blame(pz_ctx *c, const pz_case *cs, const char *key, int st)
+{
+    char where[512], tmp[PZ_MSG_LEN + 600];
+    const char *msg = c->msg, *colon = strstr(c->msg, ": ");
+    if (st != PZ_ERR_INPUT || strstr(c->msg, "rigid") ||
+        strstr(c->msg, "positive") ||
+        !(strstr(c->msg, "band") || strstr(c->msg, "modes") ||
+          strstr(c->msg, "mode_list")))
+        return st;
+    if (colon != NULL && colon - msg < 64) msg = colon + 2;
+    pz_case_where(cs, key, where, sizeof where);
+    snprintf(tmp, sizeof tmp, "%s: %s: %s", where, key, msg);
+    memcpy(c->msg, tmp, PZ_MSG_LEN - 1);
+    c->msg[PZ_MSG_LEN - 1] = '\0';
+    return st;
+}
+
 /* ---- the run ---------------------------------------------------------- */
 
 static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
@@ -384,7 +403,11 @@ static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     if (st < 0) goto done;
     if (below < 1 || below > m.n - 1) to = ro.mo;
     st = pzm_modes_compute(c, &m, &to, &tset);
-    if (st < 0) goto done;
+    if (st < 0) {
+        if (to.select == ro.mo.select && to.fmax_hz == ro.mo.fmax_hz)
+            st = blame(c, cs, ro.sel_key, st);
+        goto done;
+    }
     st = rd_modes_subset(c, tset->md, &ro.mo, &md);
     dsrc = tset;
     tsrc = tset;
@@ -392,7 +415,10 @@ static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     if (st == PZ_WARNING) {                     /* beyond the truth band */
         c->status = PZ_OK;
         st = pzm_modes_compute(c, &m, &ro.mo, &dset);
-        if (st < 0) goto done;
+        if (st < 0) {
+            st = blame(c, cs, ro.sel_key, st);
+            goto done;
+        }
         dsrc = dset;
         st = rd_modes_subset(c, dset->md, &(rd_modes_opts){0}, &md);
         if (md == NULL) {
@@ -425,14 +451,7 @@ static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
         st = rd_modes_subset(c, tsrc->md, &all, &tm);
         pz_free(c, pos);
     }
-    if (st == PZ_ERR_INPUT) {
-        char where[512], tmp[PZ_MSG_LEN + 600];
-        const char *msg = strstr(c->msg, ": ") ? strstr(c->msg, ": ") + 2 : c->msg;
-        pz_case_where(cs, ro.sel_key, where, sizeof where);
-        snprintf(tmp, sizeof tmp, "%s: %s: %s", where, ro.sel_key, msg);
-        memcpy(c->msg, tmp, PZ_MSG_LEN - 1);
-        c->msg[PZ_MSG_LEN - 1] = '\0';
-    }
+    if (st == PZ_ERR_INPUT) st = blame(c, cs, ro.sel_key, st);
     st = pzm_agree(c, st < 0 ? st : PZ_OK);
     if (st < 0) goto done;
     t_modes = now() - t_modes;

@@ -6,7 +6,7 @@
 #   PZ_EXTRA_<module>_<unit>   (optional) further sources of that unit
 add_subdirectory(support)
 
-set(PZ_TEST_MODULES core fe reduce design codegen runtime cli bad fuzz)
+set(PZ_TEST_MODULES core fe reduce design codegen runtime cli bad fuzz mpi)
 foreach(mod IN LISTS PZ_TEST_MODULES)
   if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${mod}/tests.cmake)
     continue()

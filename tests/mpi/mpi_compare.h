@@ -1,0 +1,25 @@
+/* mpi_compare.h: helpers of the piezoshell-mpi tests -- run the CHOLMOD
+ * backend and piezoshell-mpi on a case, compare frequencies and shapes. */
+#ifndef MPI_COMPARE_H
+#define MPI_COMPARE_H
+
+#include <stddef.h>
+
+/* Run a shell command (stdout and stderr into out); the exit code, or -1. */
+int mpit_run(const char *cmd, char *out, size_t size);
+/* "piezoshell fe" + "piezoshell reduce" on case into dir (asserts exit 0). */
+void mpit_seq(const char *casepath, const char *dir, const char *sets);
+/* "mpirun -np np piezoshell-mpi reduce case -o dir [--shapes]" (asserts
+ * exit 0). */
+void mpit_mpi(const char *casepath, const char *dir, int np, int shapes,
+              const char *sets);
+/* freq_hz.mtx of dir_a/reduce/<sub> and dir_b/reduce/<sub> agree to rtol
+ * (same count). Returns the largest relative difference. */
+double mpit_freq(const char *dir_a, const char *dir_b, const char *sub,
+                 double rtol);
+/* Phi_m.mtx of seq and Phi_m.petsc of mpi span the same spaces, cluster by
+ * cluster of (relatively) equal frequencies: the largest sine of the
+ * principal angles below tol.  Returns it. */
+double mpit_shapes(const char *seq, const char *mpi, double tol);
+
+#endif
