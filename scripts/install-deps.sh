@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # install-deps.sh: install piezoshell's Debian 12 dependencies.
 #
-#   scripts/install-deps.sh            install the core set (needs root)
+#   scripts/install-deps.sh            install the core and distributed sets
+#                                      (needs root)
 #   scripts/install-deps.sh --all      every set of docs/DESIGN: core, deploy,
 #                                      tests and tools, benchmark peers (CI)
 #   scripts/install-deps.sh --check    exit 0 if the core set is installed,
@@ -15,6 +16,10 @@ core=(cmake ninja-build make gcc g++ pkg-config libsuitesparse-dev
       libmumps-seq-dev python3)
 deploy=(gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)
 tools=(valgrind clang libclang-rt-14-dev calculix-ccx)
+# distributed (piezoshell-mpi, docs/mpi.md): PETSc and SLEPc bring Open MPI
+# and the MPI build of MUMPS; installed when root runs the default install
+# and with --all (CI), never required by --check (the component is optional)
+distributed=(petsc-dev slepc-dev)
 python_pkgs=(numpy scipy control xxhash)
 
 mode=${1:-install}
@@ -42,7 +47,7 @@ if [ "$(id -u)" != 0 ]; then
   echo "install-deps.sh: not root; run: sudo $0 $mode" >&2
   exit 1
 fi
-pkgs=("${core[@]}")
+pkgs=("${core[@]}" "${distributed[@]}")
 if [ "$mode" = --all ]; then pkgs+=("${deploy[@]}" "${tools[@]}"); fi
 m=$(missing "${pkgs[@]}")
 if [ -n "$m" ]; then
