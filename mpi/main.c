@@ -347,6 +347,22 @@ static int blame(pz_ctx *c, const pz_case *cs, const char *key, int st)
     return st;
 }
 
+/* every pair of a solved set, as an rd_modes selection of it */
+static int all_of(pz_ctx *c, const pzm_modes *set, rd_modes **out)
+{
+    rd_modes_opts all;
+    int st, *pos = (int *)pz_malloc(c, (size_t)set->r + 1, sizeof *pos);
+    if (pos == NULL) return PZ_ERR_NOMEM;
+    for (int k = 0; k < set->r; k++) pos[k] = k + 1;
+    rd_modes_opts_init(&all);
+    all.select = RD_SELECT_LIST;
+    all.list = pos;
+    all.nlist = set->r;
+    st = rd_modes_subset(c, set->md, &all, out);
+    pz_free(c, pos);
+    return st == PZ_WARNING ? PZ_ERR_INTERNAL : st;
+}
+
 /* ---- the run ---------------------------------------------------------- */
 
 static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
@@ -420,37 +436,11 @@ static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
             goto done;
         }
         dsrc = dset;
-        st = rd_modes_subset(c, dset->md, &(rd_modes_opts){0}, &md);
-        if (md == NULL) {
-            rd_modes_opts all;
-            int *pos = (int *)pz_malloc(c, (size_t)dset->r + 1, sizeof *pos);
-            if (pos == NULL) { st = PZ_ERR_NOMEM; goto done; }
-            for (int k = 0; k < dset->r; k++) pos[k] = k + 1;
-            rd_modes_opts_init(&all);
-            all.select = RD_SELECT_LIST;
-            all.list = pos;
-            all.nlist = dset->r;
-            c->status = PZ_OK;
-            st = rd_modes_subset(c, dset->md, &all, &md);
-            if (st == PZ_OK && dset->r > tset->r) {
-                tsrc = dset;                    /* truth at least the design */
-                st = rd_modes_subset(c, dset->md, &all, &tm);
-            }
-            pz_free(c, pos);
-        }
+        st = all_of(c, dset, &md);
+        if (st == PZ_OK && dset->r > tset->r)
+            tsrc = dset;                        /* truth at least the design */
     }
-    if (st == PZ_OK && tm == NULL) {
-        rd_modes_opts all;
-        int *pos = (int *)pz_malloc(c, (size_t)tsrc->r + 1, sizeof *pos);
-        if (pos == NULL) { st = PZ_ERR_NOMEM; goto done; }
-        for (int k = 0; k < tsrc->r; k++) pos[k] = k + 1;
-        rd_modes_opts_init(&all);
-        all.select = RD_SELECT_LIST;
-        all.list = pos;
-        all.nlist = tsrc->r;
-        st = rd_modes_subset(c, tsrc->md, &all, &tm);
-        pz_free(c, pos);
-    }
+    if (st == PZ_OK) st = all_of(c, tsrc, &tm);
     if (st == PZ_ERR_INPUT) st = blame(c, cs, ro.sel_key, st);
     st = pzm_agree(c, st < 0 ? st : PZ_OK);
     if (st < 0) goto done;

@@ -8,7 +8,8 @@
  * cluster by cluster (sine of the principal angles below 1e-6), and the
  * static correction of the truth model (D, F) agrees to 1e-6; on the plate
  * case (meshes/plate) and the Scordelis-Lo roof of the fe verification
- * (meshes/verification/scordelis.yaml, N = 8).  Bad input: exit 2 with the
+ * (meshes/verification/scordelis.yaml, N = 8); the plate again with its
+ * design modes beyond the truth band (reduce.truth_fmax = 50 Hz).  Bad input: exit 2 with the
  * item named and no reduce/ folder. */
 #include <math.h>
 #include <stdio.h>
@@ -77,6 +78,15 @@ static void test_plate(void **state)
 {
     (void)state;
     check_case("meshes/plate/plate.yaml", "mpi_plate", "");
+}
+
+/* design modes beyond the truth band (truth_fmax = 50 Hz holds one mode,
+ * the design three): solved on their own, the truth model then has them */
+static void test_plate_beyond_truth(void **state)
+{
+    (void)state;
+    check_case("meshes/plate/plate.yaml", "mpi_plate_truth",
+               "--set reduce.truth_fmax=50");
 }
 
 static void test_scordelis(void **state)
@@ -170,6 +180,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_plate),
+        cmocka_unit_test(test_plate_beyond_truth),
         cmocka_unit_test(test_scordelis),
         cmocka_unit_test(test_bad_input),
     };
