@@ -9,7 +9,9 @@
  * static correction of the truth model (D, F) agrees to 1e-6; on the plate
  * case (meshes/plate) and the Scordelis-Lo roof of the fe verification
  * (meshes/verification/scordelis.yaml, N = 8); the plate again with its
- * design modes beyond the truth band (reduce.truth_fmax = 50 Hz).  Bad input: exit 2 with the
+ * design modes beyond the truth band (reduce.truth_fmax = 50 Hz); and
+ * `piezoshell design` on the plate's two reduce/ folders gives the same LQ
+ * gain L (1e-6).  Bad input: exit 2 with the
  * item named and no reduce/ folder. */
 #include <math.h>
 #include <stdio.h>
@@ -46,7 +48,41 @@ static void compare_dense(const char *a, const char *b, const char *name,
     pz_mat_free(&c, &B);
 }
 
-static void check_case(const char *rel, const char *tag, const char *sets)
+/* `piezoshell design` reads piezoshell-mpi's reduce/ as it reads reduce's:
+ * the same LQ gain */
+static void check_design(const char *casepath, const char *seq,
+                         const char *mpi, const char *sets)
+{
+    char cmd[16384], out[1 << 14];
+    const char *bin = getenv("PZ_BINARY_DIR");
+    pz_ctx c;
+    char pa[8192], pb[8192];
+    pz_mat *A = NULL, *B = NULL;
+    double mx = 0, d = 0;
+    for (int k = 0; k < 2; k++) {
+        int rc;
+        snprintf(cmd, sizeof cmd, "%s/bin/piezoshell design %s -o %s -q %s",
+                 bin, casepath, k ? mpi : seq, sets);
+        rc = mpit_run(cmd, out, sizeof out);
+        if (rc != 0) fail_msg("%s: exit %d\n%s", cmd, rc, out);
+    }
+    pz_ctx_init(&c);
+    snprintf(pa, sizeof pa, "%s/design/L.mtx", seq);
+    snprintf(pb, sizeof pb, "%s/design/L.mtx", mpi);
+    assert_int_equal(pz_mm_read_dense(&c, pa, &A), PZ_OK);
+    assert_int_equal(pz_mm_read_dense(&c, pb, &B), PZ_OK);
+    assert_int_equal(A->m * A->n, B->m * B->n);
+    for (int k = 0; k < A->m * A->n; k++) {
+        mx = fmax(mx, fabs(A->x[k]));
+        d = fmax(d, fabs(A->x[k] - B->x[k]));
+    }
+    if (!(d <= 1e-6 * mx)) fail_msg("design L: difference %.3g of %.3g", d, mx);
+    pz_mat_free(&c, &A);
+    pz_mat_free(&c, &B);
+}
+
+static void check_case(const char *rel, const char *tag, const char *sets,
+                       int design)
 {
     char seq[2048], m1[4096], m2[4096];
     const char *cs = pz_test_src(rel);
@@ -69,6 +105,7 @@ static void check_case(const char *rel, const char *tag, const char *sets)
     compare_dense(seq, m2, "truth/D.mtx", 1e-6);
     compare_dense(seq, m2, "truth/F.mtx", 1e-6);
     compare_dense(seq, m2, "A.mtx", 1e-8);
+    if (design) check_design(casepath, seq, m2, sets);
     print_message("%s: max relative frequency difference %.2e (1 rank), "
                   "%.2e (2 ranks); shapes sin(angle) %.2e, %.2e\n", rel, f1,
                   f2, s1, s2);
@@ -77,7 +114,7 @@ static void check_case(const char *rel, const char *tag, const char *sets)
 static void test_plate(void **state)
 {
     (void)state;
-    check_case("meshes/plate/plate.yaml", "mpi_plate", "");
+    check_case("meshes/plate/plate.yaml", "mpi_plate", "", 1);
 }
 
 /* design modes beyond the truth band (truth_fmax = 50 Hz holds one mode,
@@ -86,14 +123,14 @@ static void test_plate_beyond_truth(void **state)
 {
     (void)state;
     check_case("meshes/plate/plate.yaml", "mpi_plate_truth",
-               "--set reduce.truth_fmax=50");
+               "--set reduce.truth_fmax=50", 0);
 }
 
 static void test_scordelis(void **state)
 {
     (void)state;
     check_case("meshes/verification/scordelis.yaml", "mpi_scordelis",
-               "--set geometry.N=8");
+               "--set geometry.N=8", 0);
 }
 
 /* a copy of the plate case with its mesh path absolute and the given
