@@ -766,6 +766,9 @@ finish:
     pz_free(&ctx, outdir);
     pz_case_free(&ctx, &cs);
     pz_registry_free(&ctx, &reg);
+    if (ctx.live_blocks != 0 && verbosity >= 2)
+        fprintf(stderr, "piezoshell-mpi: rank %d: %ld blocks not freed "
+                "(internal)\n", pzm_rank, (long)ctx.live_blocks);
     pz_suitesparse_install(NULL);
     SlepcFinalize();
     return rc;
