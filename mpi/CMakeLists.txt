@@ -3,7 +3,7 @@
 # petsc-dev, slepc-dev).  It must not load sequential MUMPS (PETSc brings
 # the MPI MUMPS, whose symbols clash): it links core and fe and compiles the
 # parts of reduce it uses (selection, state space, participation, the
-# stage's key table) from reduce/src, with the two MUMPS-seq/Spectra entry
+# stage's key table, and what modes.c references: block.c) from reduce/src, with the two MUMPS-seq/Spectra entry
 # points replaced (rd_seq_stubs.c).  pz_reduce itself is unchanged.
 option(PIEZOSHELL_MPI "Build piezoshell-mpi when PETSc and SLEPc are found" ON)
 set(PZ_MPI_BUILT OFF PARENT_SCOPE)
@@ -40,7 +40,7 @@ message(STATUS "piezoshell-mpi: ON (PETSc ${PETSC_VERSION}, SLEPc "
 set(_rd ${CMAKE_SOURCE_DIR}/reduce/src)
 add_executable(piezoshell-mpi
   main.c comm.c assemble.c solve.c rd_seq_stubs.c
-  ${_rd}/shifted.c ${_rd}/factor.c ${_rd}/modes.c ${_rd}/ss.c
+  ${_rd}/shifted.c ${_rd}/factor.c ${_rd}/block.c ${_rd}/modes.c ${_rd}/ss.c
   ${_rd}/participation.c ${_rd}/modeview.c ${_rd}/stage.c)
 target_include_directories(piezoshell-mpi PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR} ${_rd} ${CMAKE_SOURCE_DIR}/reduce/include)

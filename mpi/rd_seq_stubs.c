@@ -1,7 +1,8 @@
 /* rd_seq_stubs.c: piezoshell-mpi compiles reduce's selection, state-space
  * and participation code (modes.c, ss.c, participation.c, stage.c for its
- * key table) but must not load sequential MUMPS (its symbols clash with the
- * MPI MUMPS of PETSc) nor needs Spectra: the two entry points of inertia.c
+ * key table, block.c for the block Lanczos modes.c references) but must
+ * not load sequential MUMPS (its symbols clash with the MPI MUMPS of
+ * PETSc) nor needs Spectra: the two entry points of inertia.c
  * and lanczos.cpp that modes.c references are replaced by these, which the
  * program never reaches (its solves are in mpi/solve.c).  A call is an
  * internal error, never a silent result. */
