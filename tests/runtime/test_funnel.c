@@ -173,8 +173,10 @@ static void test_nominal_funnel(void **state)
  * asserted stable.  The same code as the synthetic comparison
  * (rt_paper_run.c, test_paper.c).  fe and reduce through the command.
  * Measured (2026-12-13, shaker at 67.5 deg): e2 27.6 %, e3 14.5 %, truth
- * radii 0.998957 and 0.999776; with the shaker at 90 deg (the case before)
- * this test fails: 19.8 % against 20.7 % (meshes/funnel/README.md).
+ * radii 0.998957 and 0.999776.  It can fail: run on the case before
+ * (shaker at 90 deg, the first fit A; PZ_SOURCE_DIR pointed at a tree
+ * holding that funnel.yaml) it fails its last assert, 19.8 % against
+ * 20.7 % (radii 0.999619, 0.999775; meshes/funnel/README.md).
  * CPU about 15 s (gmsh, two design -> codegen -> sim runs). */
 static void test_three_sines_funnel(void **state)
 {
@@ -204,12 +206,12 @@ static void test_three_sines_funnel(void **state)
                   "radius %.6f)\n", m2.measurement_ratio, m2.amplitude_ratio,
                   m2.spectral_radius, m3.measurement_ratio,
                   m3.amplitude_ratio, m3.spectral_radius);
+    pz_registry_free(c, &reg);   /* before the asserts: no leak on failure */
     assert_true(m2.spectral_radius < 1.0);
     assert_true(m3.spectral_radius < 1.0);
     assert_true(m2.measurement_ratio > 0.0);
     /* the f1-f3 design beats the f1 design at the measurement points */
     assert_true(m3.measurement_ratio < m2.measurement_ratio);
-    pz_registry_free(c, &reg);
 }
 
 int main(void)
