@@ -16,11 +16,18 @@
 #include "core/mm.h"
 #include "reduce/modes.h"
 
+/* the log line, with the peak resident memory so far (VmHWM) */
 static void log_line(int level, const char *line, void *data)
 {
+    char buf[256];
+    long hwm = -1;
+    FILE *f = fopen("/proc/self/status", "r");
     (void)level;
     (void)data;
-    fprintf(stderr, "%s\n", line);
+    while (f != NULL && fgets(buf, sizeof buf, f) != NULL)
+        if (sscanf(buf, "VmHWM: %ld", &hwm) == 1) break;
+    if (f != NULL) fclose(f);
+    fprintf(stderr, "[peak %ld MB] %s\n", hwm / 1024, line);
 }
 
 static double now(void)

@@ -55,6 +55,7 @@
 #include <lapacke.h>
 
 #include "rd_internal.h"
+#include "reduce/modes.h"
 
 #define RD_BLOCK_ROWS 4096      /* rows per chunk of the in-place restart  */
 
@@ -135,19 +136,31 @@ static int rd_block_apply(rd_block_ws *w, const double *X, double *Y, int p)
     return PZ_OK;
 }
 
-/* X (n x p) <- its part orthogonal to V (n x m), two passes of classical
- * Gram-Schmidt; h (m x p) += the coefficients (V' X before the passes). */
+/* X (n x p) <- its part orthogonal to V (n x m) by classical Gram-Schmidt,
+ * a second pass when the first cancelled much of a column (Kahan's "twice
+ * is enough" test, per block: a column whose norm fell below 1/sqrt(2) of
+ * what it was; Giraud, Langou, Rozloznik, Comput. Math. Appl. 50, 2005);
+ * h (m x p) += the coefficients. */
 static void rd_block_cgs2(int n, int m, int p, const double *V, double *X,
                           double *h, double *hw)
 {
+    double before[RD_BLOCK_MAX];
     if (m == 0) return;
+    for (int j = 0; j < p; j++)
+        before[j] = cblas_dnrm2(n, X + (size_t)j * (size_t)n, 1);
     for (int pass = 0; pass < 2; pass++) {
+        int again = 0;
         cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, m, p, n, 1.0, V,
                     n, X, n, 0.0, hw, m);
         cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, p, m, -1.0,
                     V, n, hw, m, 1.0, X, n);
         if (h != NULL)
             for (size_t q = 0; q < (size_t)m * (size_t)p; q++) h[q] += hw[q];
+        if (pass == 1) break;
+        for (int j = 0; j < p && !again; j++)
+            again = cblas_dnrm2(n, X + (size_t)j * (size_t)n, 1) <
+                    M_SQRT1_2 * before[j];
+        if (!again) break;
     }
 }
 
@@ -410,9 +423,13 @@ int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
     *nops = w.nops;
 
     /* Ritz vectors y = V s (the first conv, in place by rows), phi = P'
-     * L^{-T} y by one block solve */
+     * L^{-T} y by one block solve into the basis' next k columns (or a new
+     * block when the basis is narrower than 2 k), permuted back into the
+     * first k, and the basis shrunk to them: the result takes no memory
+     * beyond the basis */
     if (conv > 0) {
         int k = conv > nev ? nev : conv;
+        double *dst = NULL, *tmp = NULL;
         for (int r0 = 0; r0 < n; r0 += RD_BLOCK_ROWS) {
             int nr = n - r0 < RD_BLOCK_ROWS ? n - r0 : RD_BLOCK_ROWS;
             cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, nr, k, m,
@@ -422,20 +439,42 @@ int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
                        chunk + (size_t)j * (size_t)nr,
                        (size_t)nr * sizeof *chunk);
         }
-        st = pz_mat_new(c, n, k, &Phi);
-        if (st != PZ_OK) goto done;
+        if (2 * k <= mmax) {
+            dst = V + (size_t)k * (size_t)n;
+        } else {
+            tmp = (double *)pz_malloc(c, (size_t)n * (size_t)k, sizeof *tmp);
+            if (tmp == NULL) { st = PZ_ERR_NOMEM; goto done; }
+            dst = tmp;
+        }
         {
             double t = rd_block_now();
-            st = rd_factor_solve_sys(in->F, RD_SOLVE_LT, V, Phi->x, k);
+            st = rd_factor_solve_sys(in->F, RD_SOLVE_LT, V, dst, k);
             w.t_solve += rd_block_now() - t;
         }
-        if (st != PZ_OK) goto done;
-        if (w.perm != NULL)                           /* Phi <- P' Phi    */
+        if (st == PZ_OK)                              /* V(:, j) = P' dst */
             for (int j = 0; j < k; j++) {
-                double *x = Phi->x + (size_t)j * (size_t)n;
-                memcpy(w.t1, x, (size_t)n * sizeof *x);
-                for (int i = 0; i < n; i++) x[w.perm[i]] = w.t1[i];
+                double *x = V + (size_t)j * (size_t)n;
+                const double *y = dst + (size_t)j * (size_t)n;
+                if (w.perm != NULL)
+                    for (int i = 0; i < n; i++) x[w.perm[i]] = y[i];
+                else
+                    memcpy(x, y, (size_t)n * sizeof *x);
             }
+        pz_free(c, tmp);
+        if (st != PZ_OK) goto done;
+        Phi = (pz_mat *)pz_malloc(c, 1, sizeof *Phi);
+        if (Phi == NULL) { st = PZ_ERR_NOMEM; goto done; }
+        Phi->x = (double *)pz_realloc(c, V, (size_t)n * (size_t)k,
+                                      sizeof *Phi->x);
+        if (Phi->x == NULL) {       /* V untouched, freed below */
+            pz_free(c, Phi);
+            Phi = NULL;
+            st = PZ_ERR_NOMEM;
+            goto done;
+        }
+        V = NULL;
+        Phi->m = n;
+        Phi->n = k;
         for (int j = 0; j < k; j++) lambda[j] = in->sigma + 1.0 / theta[j];
         conv = k;
     } else {

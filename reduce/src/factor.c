@@ -179,10 +179,25 @@ const int64_t *rd_factor_perm(const rd_factor *F)
     return (const int64_t *)F->L->Perm;
 }
 
+/* Right-hand sides per call of cholmod_l_solve2: its X and Y are n x nrhs
+ * each, so wider blocks are solved in slices of this many columns (per
+ * vector, 16 columns cost within 10 % of wider slices on the 3.6e5-DOF
+ * funnel, and 50 at once would hold 2 x 146 MB of workspace there). */
+#define RD_SOLVE_CHUNK 16
+
 int rd_factor_solve_sys(rd_factor *F, int sys, const double *b, double *x,
                         int nrhs)
 {
     cholmod_dense B;
+    if (nrhs > RD_SOLVE_CHUNK) {
+        for (int j0 = 0; j0 < nrhs; j0 += RD_SOLVE_CHUNK) {
+            int k = nrhs - j0 < RD_SOLVE_CHUNK ? nrhs - j0 : RD_SOLVE_CHUNK;
+            size_t off = (size_t)j0 * (size_t)F->n;
+            int st = rd_factor_solve_sys(F, sys, b + off, x + off, k);
+            if (st != PZ_OK) return st;
+        }
+        return PZ_OK;
+    }
     size_t nn = (size_t)F->n * (size_t)nrhs;
     int st = rd_factor_reserve(F, nrhs);
 

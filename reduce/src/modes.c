@@ -254,7 +254,11 @@ static int rd_factor_shifted(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
                       " stiffness nor mass coupling, K not positive"
                       " semi-definite, or sigma not below the lowest"
                       " eigenvalue", sigma, (long long)bad_col + 1);
-    if (st == PZ_OK) R->factor_nnz = rd_factor_nnz(*F);
+    if (st == PZ_OK) {
+        R->factor_nnz = rd_factor_nnz(*F);
+        pz_log(c, 2, "reduce: K - sigma M = L L' (sigma = %g): %.3g entries"
+               " in L, %.2f s", sigma, R->factor_nnz, rd_now() - t);
+    }
     return st;
 }
 

@@ -44,17 +44,19 @@
 
 /* Block Lanczos (rd_modes_opts.block): automatic block size (the
  * default), the largest accepted, the automatic size for nev pairs and the
- * default basis for nev pairs in blocks of p (measured on the funnel
- * refined to 1e5 and 3.6e5 DOF, bench/reduce/results.md: blocks of 4 are
+ * default basis for nev pairs in blocks of p.  Measured on the funnel
+ * refined to 1e5 and 3.6e5 DOF (bench/reduce/funnel.md): blocks of 4 are
  * fastest for 20 pairs, of 8 for 50; the block Krylov space needs more
- * vectors the larger the block, 80 / 112 / 176 for 20 pairs in blocks of 4
- * / 8 / 16, and the basis of 4 nev vectors holds about as many doubles as
- * Spectra's two n x (2 nev + 1)). */
+ * vectors the larger the block (80 / 112 / 176 for 20 pairs in blocks of 4
+ * / 8 / 16 without restarts).  The basis: 80 vectors for 20 pairs in
+ * blocks of 4 (no restart), 152 for 50 in blocks of 8 (one restart, 208
+ * vectors against 200 without; the peak memory 480 MB against 508 at 1e5
+ * DOF, within 2x of K, M and L). */
 #define RD_BLOCK_AUTO (-1)
 #define RD_BLOCK_MAX 64
 #define RD_BLOCK_SIZE(nev) ((nev) <= 24 ? 4 : (nev) <= 64 ? 8 : 16)
 #define RD_BLOCK_NCV(nev, p) \
-    (4 * (nev) > (nev) + 20 + 4 * (p) ? 4 * (nev) : (nev) + 20 + 4 * (p))
+    (3 * (nev) > (nev) + 20 + 10 * (p) ? 3 * (nev) : (nev) + 20 + 10 * (p))
 
 #include "core/ctx.h"
 #include "core/dense.h"
