@@ -60,6 +60,14 @@ for lc in $funnel_lcs; do
   fi
   rm -rf "$fdir"
 done
+# mpi: piezoshell-mpi with 1 and 2 ranks beside piezoshell fe + reduce on
+# the refined funnel (bench/mpi/results.md has the analysis; built only
+# with PETSc and SLEPc)
+if [ -x "$BUILD/bin/piezoshell-mpi" ]; then
+  if [ "$quick" = 1 ]; then mpi_lcs="0.03"; else mpi_lcs="0.03 0.015 0.0075"; fi
+  # shellcheck disable=SC2086
+  step mpi bench/mpi/scaling.sh "$BUILD" $mpi_lcs
+fi
 # design: DARE vs scipy solve_discrete_are
 step design "$py" bench/design/run.py "$BUILD"
 # codegen: instructions per step of the funnel's order-8 and order-12
