@@ -116,16 +116,16 @@ static int rd_block_apply(rd_block_ws *w, const double *X, double *Y, int p)
     w->t_solve += rd_block_now() - t;
     if (st != PZ_OK) return st;
     t = rd_block_now();
-    for (int c = 0; c < p; c++)                       /* zr = (P' t1)'      */
-        for (int k = 0; k < n; k++)
-            zr[(size_t)(perm != NULL ? perm[k] : k) * (size_t)p + (size_t)c] =
-                w->t1[(size_t)c * (size_t)n + (size_t)k];
+    for (int k = 0; k < n; k++) {                     /* zr = (P' t1)'      */
+        double *z = zr + (size_t)(perm != NULL ? perm[k] : k) * (size_t)p;
+        for (int c = 0; c < p; c++) z[c] = w->t1[(size_t)c * (size_t)n + (size_t)k];
+    }
     t = rd_block_now();
     rd_sparse_mm_rm(M, p, zr, yr, 0);                 /* yr = (M z)'        */
-    for (int c = 0; c < p; c++)                       /* t1 = P (M z)       */
-        for (int k = 0; k < n; k++)
-            w->t1[(size_t)c * (size_t)n + (size_t)k] =
-                yr[(size_t)(perm != NULL ? perm[k] : k) * (size_t)p + (size_t)c];
+    for (int k = 0; k < n; k++) {                     /* t1 = P (M z)       */
+        const double *y = yr + (size_t)(perm != NULL ? perm[k] : k) * (size_t)p;
+        for (int c = 0; c < p; c++) w->t1[(size_t)c * (size_t)n + (size_t)k] = y[c];
+    }
     w->t_m += rd_block_now() - t;
     t = rd_block_now();
     st = rd_factor_solve_sys(w->F, RD_SOLVE_L, w->t1, Y, p);

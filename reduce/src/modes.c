@@ -549,8 +549,10 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
     if (st != PZ_OK) goto done;
     R->resid_floor = (double *)pz_malloc(c, (size_t)r, sizeof(double));
     sgn = (double *)pz_malloc(c, (size_t)r + 1, sizeof *sgn);
-    ak = (double *)pz_malloc(c, (size_t)n * RD_MM_CHUNK, sizeof *ak);
-    am = (double *)pz_malloc(c, (size_t)n * RD_MM_CHUNK, sizeof *am);
+    ak = (double *)pz_malloc(c, (size_t)n * (size_t)(r < RD_MM_CHUNK ? r : RD_MM_CHUNK) + 1,
+                             sizeof *ak);
+    am = (double *)pz_malloc(c, (size_t)n * (size_t)(r < RD_MM_CHUNK ? r : RD_MM_CHUNK) + 1,
+                             sizeof *am);
     if (R->resid_floor == NULL || ak == NULL || am == NULL || sgn == NULL) {
         st = PZ_ERR_NOMEM;
         goto done;

@@ -8,8 +8,7 @@
  * (each off-diagonal entry used twice); rd_sparse_mm_rm and rd_sparse_mm
  * do the same for b vectors in one pass over A (the vectors interleaved,
  * row-major, so that each stored entry updates b contiguous values: the
- * pass over A, memory-bound, is shared by all b; measured 50 products with
- * the 3.6e5-DOF funnel's K ...).  rd_sparse_check refuses a matrix
+ * pass over A, memory-bound, is shared by all b).  rd_sparse_check refuses a matrix
  * whose layout breaks the pz_sparse contract (core/mm.h) before CHOLMOD or
  * MUMPS see it.
  */
@@ -101,10 +100,56 @@ done:
     return st;
 }
 
+/* One pass over A for B interleaved vectors, B a compile-time constant in
+ * the instances below, so that the compiler unrolls and vectorizes the
+ * loops over the B values of a row (measured on the 3.6e5-DOF funnel's M:
+ * 3 GFlop/s with the width a run-time loop bound).  The mirrored updates
+ * of row j gather in a local accumulator (the diagonal entry's row is
+ * row j itself). */
+#define RD_MM_RM_KERNEL(NAME, B)                                             \
+    static void NAME(const pz_sparse *A, const double *restrict X,           \
+                     double *restrict Y, int absval)                         \
+    {                                                                        \
+        for (int j = 0; j < A->n; j++) {                                     \
+            const double *restrict xj = X + (size_t)j * (B);                 \
+            double acc[B];                                                   \
+            for (int c = 0; c < (B); c++) acc[c] = 0.0;                      \
+            for (int64_t q = A->p[j]; q < A->p[j + 1]; q++) {                \
+                const int64_t i = A->i[q];                                   \
+                const double v = absval ? fabs(A->x[q]) : A->x[q];           \
+                double *restrict yi = Y + (size_t)i * (B);                   \
+                const double *restrict xi = X + (size_t)i * (B);             \
+                for (int c = 0; c < (B); c++) yi[c] += v * xj[c];            \
+                if (A->symmetric && i != j)                                  \
+                    for (int c = 0; c < (B); c++) acc[c] += v * xi[c];       \
+            }                                                                \
+            for (int c = 0; c < (B); c++) Y[(size_t)j * (B) + c] += acc[c];  \
+        }                                                                    \
+    }
+RD_MM_RM_KERNEL(rd_mm_rm4, 4)
+RD_MM_RM_KERNEL(rd_mm_rm8, 8)
+RD_MM_RM_KERNEL(rd_mm_rm16, 16)
+RD_MM_RM_KERNEL(rd_mm_rm24, 24)
+RD_MM_RM_KERNEL(rd_mm_rm32, 32)
+
+int rd_sparse_mm_width(int b)
+{
+    return b <= 1 ? b : b <= 4 ? 4 : b <= 8 ? 8 : b <= 16 ? 16 : b <= 24 ? 24
+         : b <= 32 ? 32 : b;
+}
+
 void rd_sparse_mm_rm(const pz_sparse *A, int b, const double *X, double *Y,
                      int absval)
 {
     memset(Y, 0, (size_t)A->m * (size_t)b * sizeof *Y);
+    switch (b) {
+    case 4: rd_mm_rm4(A, X, Y, absval); return;
+    case 8: rd_mm_rm8(A, X, Y, absval); return;
+    case 16: rd_mm_rm16(A, X, Y, absval); return;
+    case 24: rd_mm_rm24(A, X, Y, absval); return;
+    case 32: rd_mm_rm32(A, X, Y, absval); return;
+    default: break;
+    }
     for (int j = 0; j < A->n; j++) {
         const double *xj = X + (size_t)j * (size_t)b;
         double *yj = Y + (size_t)j * (size_t)b;
@@ -124,27 +169,31 @@ int rd_sparse_mm(pz_ctx *c, const pz_sparse *A, int k, const double *X,
                  const int *cols, double *Y, int absval)
 {
     const int n = A->n, nb = k < RD_MM_CHUNK ? k : RD_MM_CHUNK;
+    const int wmax = rd_sparse_mm_width(nb);
     double *xr, *yr;
     if (k <= 0) return PZ_OK;
-    xr = (double *)pz_malloc(c, (size_t)n * (size_t)nb, sizeof *xr);
-    yr = (double *)pz_malloc(c, (size_t)n * (size_t)nb, sizeof *yr);
+    xr = (double *)pz_malloc(c, (size_t)n * (size_t)wmax, sizeof *xr);
+    yr = (double *)pz_malloc(c, (size_t)n * (size_t)wmax, sizeof *yr);
     if (xr == NULL || yr == NULL) {
         pz_free(c, xr);
         pz_free(c, yr);
         return PZ_ERR_NOMEM;
     }
     for (int c0 = 0; c0 < k; c0 += nb) {
-        const int b = k - c0 < nb ? k - c0 : nb;
+        /* b vectors, padded with zeros to a width the kernels have */
+        const int b = k - c0 < nb ? k - c0 : nb, wd = rd_sparse_mm_width(b);
         for (int q = 0; q < b; q++) {
             const double *x = X + (size_t)(cols != NULL ? cols[c0 + q] : c0 + q)
                                   * (size_t)n;
             for (int i = 0; i < n; i++)
-                xr[(size_t)i * (size_t)b + (size_t)q] = absval ? fabs(x[i]) : x[i];
+                xr[(size_t)i * (size_t)wd + (size_t)q] = absval ? fabs(x[i]) : x[i];
         }
-        rd_sparse_mm_rm(A, b, xr, yr, absval);
+        for (int q = b; q < wd; q++)
+            for (int i = 0; i < n; i++) xr[(size_t)i * (size_t)wd + (size_t)q] = 0.0;
+        rd_sparse_mm_rm(A, wd, xr, yr, absval);
         for (int q = 0; q < b; q++) {
             double *y = Y + (size_t)(c0 + q) * (size_t)n;
-            for (int i = 0; i < n; i++) y[i] = yr[(size_t)i * (size_t)b + (size_t)q];
+            for (int i = 0; i < n; i++) y[i] = yr[(size_t)i * (size_t)wd + (size_t)q];
         }
     }
     pz_free(c, xr);
