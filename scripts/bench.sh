@@ -44,15 +44,15 @@ if command -v ccx >/dev/null; then PIEZOSHELL=$BUILD/bin/piezoshell step fe-calc
 if [ "$quick" = 1 ]; then step reduce "$py" bench/reduce/bench.py --build "$BUILD" --dof 20000 --k 20
 else step reduce "$py" bench/reduce/bench.py --build "$BUILD" --dof 100000 --k 20 50; fi
 # ... and on the funnel refined by fe (issue 4 names it), table in
-# bench/reduce/funnel.md: about 1e5 DOF at lc 0.010 with scipy, then 3.6e5
-# at lc 0.005 without it (scipy's SuperLU needs 2.2 GB at 1e5 DOF on the
+# bench/reduce/funnel.md: about 1e5 DOF at lc 0.010 with scipy, then 4.1e5
+# at lc 0.0047 without it (scipy's SuperLU needs 2.2 GB at 1e5 DOF on the
 # funnel and grows faster than n: it does not fit this 24 GB machine at
 # 4e5); quick: 2.6e4 DOF at lc 0.02 only
-if [ "$quick" = 1 ]; then funnel_lcs="0.02"; else funnel_lcs="0.010 0.005"; fi
+if [ "$quick" = 1 ]; then funnel_lcs="0.02"; else funnel_lcs="0.010 0.0047"; fi
 append=""
 for lc in $funnel_lcs; do
   fdir=$(mktemp -d)
-  noscipy=""; [ "$lc" = 0.005 ] && noscipy="--no-scipy --repeat 2"
+  noscipy=""; [ "$lc" = 0.0047 ] && noscipy="--no-scipy --repeat 2"
   if step reduce-funnel-fe-$lc "$BUILD/bin/piezoshell" -q fe meshes/funnel/funnel.yaml --set geometry.lc=$lc -o "$fdir"; then
     # shellcheck disable=SC2086
     step reduce-funnel-$lc "$py" bench/reduce/bench.py --build "$BUILD" --K "$fdir/fe/K.mtx" --M "$fdir/fe/M.mtx" --name "funnel, lc $lc" --k 20 50 --out bench/reduce/funnel.md $append $noscipy

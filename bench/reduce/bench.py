@@ -191,14 +191,17 @@ def main():
             best_sc = None
             drv = lambda blk: wrap_rss([exe, kp, mp, str(k), "0", "1e-6",
                                         "1" if a.free else "0", str(blk)])
+            factors = []                         # every run's factorization
             for rep in range(a.repeat):         # interleaved, minimum kept
                 out, wall = run_measured(drv(a.block), env)
                 o1 = last_json(out)
+                factors.append(o1["t_factor"])
                 if best is None or o1["t_total"] < best["t_total"]:
                     best = o1
                 if not a.no_single:
                     out, wall = run_measured(drv(0), env)
                     g1 = last_json(out)
+                    factors.append(g1["t_factor"])
                     if best_sg is None or g1["t_total"] < best_sg["t_total"]:
                         best_sg = g1
                 if not a.no_scipy:
@@ -227,11 +230,13 @@ def main():
                    "kmf_mb": mem_kmf, "sigma": sigma,
                    "f_ours": ours["freq_hz"]}
             row["block"] = ours.get("block", -1)
+            row["factor_min"] = min(factors)
             row["ours_nops"] = ours["nops"]
             if best_sg is not None:
                 g = best_sg
                 row.update({"single_t": g["t_total"],
                             "single_eig_t": g["t_total"] - g["t_inertia"],
+                            "single_factor": g["t_factor"],
                             "single_solve": g["t_solve"],
                             "single_nops": g["nops"],
                             "single_rss": g["child_maxrss_kb"] / 1024,
@@ -275,7 +280,10 @@ def write_md(path, rows):
              "'single-vector Spectra + CHOLMOD'). 'solve' = total less the "
              "MUMPS inertia count (which proves no mode is missed; the peers "
              "have none): factorization, Lanczos, polish, Rayleigh-Ritz and "
-             "the checks. scipy: `eigsh(K, k, M, sigma, tol=1e-10)` (ARPACK, "
+             "the checks. 'common factorization': the ratio with both "
+             "factorizations (the same code on the same matrix) replaced by "
+             "the fastest of the row's runs, since their spread is noise of "
+             "the shared machine. scipy: `eigsh(K, k, M, sigma, tol=1e-10)` (ARPACK, "
              "SuperLU), time of the call only (matrices already read). "
              "Residual: max over pairs of "
              "||K phi - lambda M phi|| / (||K phi|| + |lambda| ||M phi||), "
@@ -286,11 +294,22 @@ def write_md(path, rows):
              "that many times, interleaved, and the fastest run is shown). "
              "'kept' > k: a degenerate partner of the k-th mode kept too.", "",
              "| model | DOF | load | runs | k (kept) | p | ours total s | ours solve s (factor) | vectors ours / single "
-             "| single solve s | ratio ours/single (solve) | scipy s | ratio scipy/ours (total) "
+             "| single solve s (factor) | ratio ours/single (solve) | same, common factorization | scipy s | ratio scipy/ours (total) "
              "| ours RSS MB | K+M+L MB | RSS / (K+M+L) | single RSS MB | scipy RSS MB "
              "| residual ours / single / scipy | max rel. freq. diff single, scipy |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     f = lambda v, fmt: (fmt.format(v) if v is not None else "-")
+
+    def common(r):
+        """ours/single with both factorizations replaced by the fastest
+        factorization of the row's runs (the same code on the same matrix:
+        their spread is the machine's noise, up to 2x here)"""
+        if r.get("single_factor") is None or r.get("factor_min") is None:
+            return "-"
+        fm = r["factor_min"]
+        o = r["ours_eig_t"] - r["t_factor"] + fm
+        s_ = r["single_eig_t"] - r["single_factor"] + fm
+        return f"{o / s_:.2f}"
     for r in rows:
         g = r.get
         lines.append("| " + " | ".join([
@@ -299,8 +318,9 @@ def write_md(path, rows):
             f"{r['ours_t']:.2f}",
             f"{r['ours_eig_t']:.2f} ({g('t_factor', 0.0):.2f})",
             f"{g('ours_nops', g('nops', 0))} / {g('single_nops', '-')}",
-            f(g("single_eig_t"), "{:.2f}"),
+            f(g("single_eig_t"), "{:.2f}") + (f" ({g('single_factor'):.2f})" if g("single_factor") else ""),
             f(g("single_eig_t") and r["ours_eig_t"] / g("single_eig_t"), "{:.2f}"),
+            common(r),
             f(g("scipy_t"), "{:.2f}"),
             f(g("scipy_t") and g("scipy_t") / r["ours_t"], "{:.1f}"),
             f"{r['ours_rss']:.0f}", f"{r['kmf_mb']:.0f}",
