@@ -256,6 +256,7 @@ void pzm_model_free(pz_ctx *c, pzm_model *m)
     MatDestroy(&m->M);
     pz_free(c, m->perm);
     pz_free(c, m->iperm);
+    pz_free(c, m->mine);
     fe_system_free(c, &m->fin);
     fe_layout_free(c, &m->L);
     fe_mesh_free(c, &m->mesh);
@@ -603,6 +604,8 @@ int pzm_model_build(pz_ctx *c, const pz_case *cs, const char *scratch_dir,
     if (st == PZ_OK) st = make_vecs(c, m, m->fin->Cm, 0, m->nm, &m->Cm);
     if (st == PZ_OK) st = make_vecs(c, m, m->fin->Cy_patch, 0, m->np, &m->Cp);
     m->t_assemble = now() - t0;
+    m->mine = mine;                 /* kept: the energy and shape output */
+    mine = NULL;
 done:
     st = pzm_agree(c, st);
     fe_part_free(c, &P);

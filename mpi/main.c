@@ -377,6 +377,9 @@ static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     const pzm_modes *dsrc, *tsrc;
     rd_ss *ss = NULL, *ts = NULL;
     pz_mat *D0 = NULL, *F0 = NULL, *D1 = NULL, *F1 = NULL, *dm = NULL;
+    pz_mat *Ep = NULL;
+    double *Earea = NULL;
+    int npe;
     pz_ynode *part = NULL, *man;
     char *text = NULL, *path = NULL;
     char dir[4096] = "";
@@ -462,13 +465,26 @@ static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     st = pzm_agree(c, st);
     if (st < 0) goto done;
 
-    /* shapes on request (collective), in fe's DOF order */
+    /* the kept pairs of the design set */
+    st = pzm_agree(c, sub_cols(c, dsrc, md, &cols));
+    if (st < 0) goto done;
+    /* strain-energy overlap of the first P modes (collective) */
+    npe = ro.npm < md->r ? ro.npm : md->r;
+    if (npe > 64) npe = 64;
+    if (m.np > 0 && npe >= 1) {
+        st = pzm_patch_energy(c, &m, dsrc, cols, md->lambda, npe, &Ep, &Earea);
+        if (st < 0) goto done;
+    }
+    /* shapes on request (collective), in fe's DOF order, and as VTK
+     * pieces */
     if (opt_shapes) {
         char *sp = pz_asprintf(c, "%s/Phi_m.petsc", dir);
-        st = sp ? sub_cols(c, dsrc, md, &cols) : PZ_ERR_NOMEM;
-        st = pzm_agree(c, st);
+        st = pzm_agree(c, sp ? PZ_OK : PZ_ERR_NOMEM);
         if (st == PZ_OK) st = pzm_write_shapes(c, &m, dsrc, cols, md->r, sp);
         pz_free(c, sp);
+        if (st < 0) goto done;
+        st = pzm_write_modes_vtk(c, &m, dsrc, cols, md->r, md->freq_hz,
+                                 md->number, dir);
         if (st < 0) goto done;
     }
 
@@ -484,6 +500,8 @@ static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
         st = rd_participation_yaml(c, md, ro.npm, m.np ? dsrc->Bp : NULL,
                                    m.np ? dsrc->Cp : NULL, sn.v[4], dsrc->Bu,
                                    sn.v[0], dsrc->Cy, sn.v[2], &part);
+    if (st == PZ_OK && Ep != NULL)
+        st = rd_participation_add_energy(c, part, sn.v[4], Ep, Earea);
     if (st == PZ_OK) st = pz_yaml_emit(c, part, &text, &len);
     if (st == PZ_OK) {
         path = pz_stage_path(c, w, "participation.yaml");
@@ -537,11 +555,22 @@ static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
                                          pz_ynode_new_plain(c, "true"));
     if (st == PZ_OK) st = pz_ymap_set_real(c, man, "data.truth.fmax_hz", ro.truth_fmax);
     if (st == PZ_OK) st = pz_ymap_set_real(c, man, "data.truth.max_residual", tm->max_resid);
-    if (st == PZ_OK) st = pz_ymap_set_str(c, man, "data.participation.energy_skipped",
-                                          "piezoshell-mpi computes no strain-energy overlap");
-    if (st == PZ_OK) st = pz_ymap_set_str(c, man, "data.mode_view.skipped",
-                                          "piezoshell-mpi writes no modes.vtu or pictures"
-                                          " (--shapes writes Phi_m.petsc)");
+    if (st == PZ_OK)
+        st = Ep ? pz_ymap_set_at(c, man, "data.participation.energy",
+                                 pz_ynode_new_plain(c, "true"))
+                : pz_ymap_set_str(c, man, "data.participation.energy_skipped",
+                                  "no patches");
+    if (st == PZ_OK && opt_shapes) {
+        st = pz_ymap_set_str(c, man, "data.mode_view.pvtu", "modes.pvtu");
+        if (st == PZ_OK) st = pz_ymap_set_str(c, man, "data.mode_view.pvd", "modes.pvd");
+        if (st == PZ_OK) st = pz_ymap_set_int(c, man, "data.mode_view.pieces", pzm_size);
+        if (st == PZ_OK) st = pz_ymap_set_str(c, man, "data.mode_view.pictures_skipped",
+                                              "piezoshell-mpi draws no pictures");
+    } else if (st == PZ_OK) {
+        st = pz_ymap_set_str(c, man, "data.mode_view.skipped",
+                             "not asked for (--shapes writes modes.pvtu,"
+                             " modes.pvd and Phi_m.petsc)");
+    }
     if (st == PZ_OK) st = pz_ymap_set_str(c, man, "data.shapes", opt_shapes
                                           ? "Phi_m.petsc (PETSc binary vectors, rows: dofmap.mtx)"
                                           : "not written (--shapes)");
@@ -564,6 +593,8 @@ done:
     pz_free(c, text);
     pz_free(c, path);
     pz_free(c, cols);
+    pz_mat_free(c, &Ep);
+    pz_free(c, Earea);
     pz_ynode_free(c, part);
     free_names(c, &sn);
     pz_mat_free(c, &dm);

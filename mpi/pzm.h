@@ -57,6 +57,7 @@ typedef struct pzm_model {
     int *iperm;              /* n: fe DOF of PETSc index i                 */
     PetscInt rstart, rend;   /* this rank's rows                           */
     int nelem_local;         /* shell elements assembled here              */
+    int *mine;               /* nelem_local: their mesh indices, ascending */
     int nelem;               /* shell elements                             */
     double mass, area;       /* total translational mass, shell area       */
     const char *partitioner; /* "ptscotch", "current" (1 rank)             */
@@ -113,5 +114,27 @@ int pzm_static(pz_ctx *c, pzm_model *m, double s, pz_mat **D0, pz_mat **F0);
  * vectors.  Collective. */
 int pzm_write_shapes(pz_ctx *c, pzm_model *m, const pzm_modes *p,
                      const int *cols, int ncols, const char *path);
+
+/* ---- output.c --------------------------------------------------------- */
+
+/* The mode shapes with --shapes in VTK's parallel format: each rank writes
+ * the pieces of its own elements (modes/modes_p<rank>.vtu with every kept
+ * mode, modes/mode_<k>_p<rank>.vtu with "displacement" scaled to a largest
+ * translation of 1 over all ranks), rank 0 the masters modes.pvtu,
+ * modes/mode_<k>.pvtu and modes.pvd; reduce's writer (reduce/modeview.h)
+ * writes every file.  cols: the ncols pairs of p kept, freq_hz and number
+ * theirs.  Collective. */
+int pzm_write_modes_vtk(pz_ctx *c, pzm_model *m, const pzm_modes *p,
+                        const int *cols, int ncols, const double *freq_hz,
+                        const int *number, const char *dir);
+
+/* The strain-energy overlap of reduce/energy.h for the first P of the
+ * ncols kept pairs: each rank the raw terms of its own elements
+ * (rd_patch_energy_raw, ghosted mode values), summed; then divided by
+ * lambda.  *energy (np x P) and *area (np) new, on every rank.
+ * Collective. */
+int pzm_patch_energy(pz_ctx *c, pzm_model *m, const pzm_modes *p,
+                     const int *cols, const double *lambda, int P,
+                     pz_mat **energy, double **area);
 
 #endif /* PZM_H */

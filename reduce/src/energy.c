@@ -59,8 +59,8 @@ static int rd_full_dofs(pz_ctx *c, const fe_mesh *mesh, const pz_mat *dm,
 /* The region mesh of patch p and the model on it; assembled into *sys.
  * nodes (new): region node k is mesh node nodes[k]. */
 static int rd_region_system(pz_ctx *c, const fe_mesh *mesh,
-                            const fe_model *model, int p, fe_system **sys,
-                            int **nodes_out)
+                            const fe_model *model, const unsigned char *emask,
+                            int p, fe_system **sys, int **nodes_out)
 {
     const fe_group *g = fe_mesh_group(mesh, model->patch[p].group);
     int st = PZ_OK, ns = 0, ne, nsec = 0, npat = 0;
@@ -80,7 +80,10 @@ static int rd_region_system(pz_ctx *c, const fe_mesh *mesh,
         return PZ_ERROR(c, PZ_ERR_INPUT, "patch %s: the mesh %s has no"
                         " elements in group %s", model->patch[p].name,
                         mesh->path, model->patch[p].group);
-    ne = g->nelem;
+    ne = 0;
+    for (int j = 0; j < g->nelem; j++)
+        ne += emask == NULL || emask[g->elem[j]];
+    if (ne == 0) return PZ_OK;             /* none of the region here */
     map = (int *)pz_malloc(c, (size_t)mesh->nnode, sizeof *map);
     eloc = (int *)pz_malloc(c, (size_t)mesh->nelem, sizeof *eloc);
     sub = (int *)pz_malloc(c, (size_t)ne, sizeof *sub);
@@ -95,13 +98,15 @@ static int rd_region_system(pz_ctx *c, const fe_mesh *mesh,
     }
     for (int k = 0; k < mesh->nnode; k++) map[k] = -1;
     for (int e = 0; e < mesh->nelem; e++) eloc[e] = -1;
-    for (int j = 0; j < ne; j++) {
-        int e = g->elem[j];
+    for (int j = 0, q = 0; q < g->nelem; q++) {
+        int e = g->elem[q];
+        if (emask != NULL && !emask[e]) continue;
         eloc[e] = j;
         etype[j] = mesh->etype[e];
         nen += (size_t)(mesh->eptr[e + 1] - mesh->eptr[e]);
-        for (int q = mesh->eptr[e]; q < mesh->eptr[e + 1]; q++)
-            if (map[mesh->enode[q]] < 0) map[mesh->enode[q]] = ns++;
+        for (int a = mesh->eptr[e]; a < mesh->eptr[e + 1]; a++)
+            if (map[mesh->enode[a]] < 0) map[mesh->enode[a]] = ns++;
+        j++;
     }
     nodes = (int *)pz_malloc(c, (size_t)ns, sizeof *nodes);
     xyz = (double *)pz_malloc(c, 3 * (size_t)ns, sizeof *xyz);
@@ -113,10 +118,11 @@ static int rd_region_system(pz_ctx *c, const fe_mesh *mesh,
             memcpy(xyz + 3 * map[k], mesh->xyz + 3 * k, 3 * sizeof *xyz);
         }
     nen = 0;
-    for (int j = 0; j < ne; j++) {
-        int e = g->elem[j];
-        for (int q = mesh->eptr[e]; q < mesh->eptr[e + 1]; q++)
-            enode[nen++] = map[mesh->enode[q]];
+    for (int q = 0; q < g->nelem; q++) {
+        int e = g->elem[q];
+        if (emask != NULL && !emask[e]) continue;
+        for (int a = mesh->eptr[e]; a < mesh->eptr[e + 1]; a++)
+            enode[nen++] = map[mesh->enode[a]];
     }
     st = fe_mesh_build(c, ns, xyz, ne, etype, enode, &sm);
     if (st != PZ_OK) goto done;
@@ -169,14 +175,61 @@ done:
     return st;
 }
 
+int rd_patch_energy_raw(pz_ctx *c, const fe_mesh *mesh,
+                        const fe_model *model, const unsigned char *emask,
+                        const int *full, const pz_mat *X, int P,
+                        pz_mat *raw, double *area)
+{
+    int st = PZ_OK, np = model->npatch;
+    int *nodes = NULL;
+    double *x = NULL, *y = NULL;
+    fe_system *sys = NULL;
+
+    if (P < 1 || P > X->n || raw->m != np || raw->n != P)
+        return PZ_ERROR(c, PZ_ERR_INTERNAL, "patch energy: P = %d of %d modes,"
+                        " %d patches", P, X->n, np);
+    for (int p = 0; p < np && st == PZ_OK; p++) {
+        int ns;
+        st = rd_region_system(c, mesh, model, emask, p, &sys, &nodes);
+        if (st != PZ_OK) break;
+        for (int i = 0; i < P; i++) PZ_AT(raw, p, i) = 0.0;
+        area[p] = 0.0;
+        if (sys == NULL) continue;            /* no element of it here */
+        ns = sys->n;
+        x = (double *)pz_malloc(c, (size_t)ns, sizeof *x);
+        y = (double *)pz_malloc(c, (size_t)ns, sizeof *y);
+        if (x == NULL || y == NULL) { st = PZ_ERR_NOMEM; break; }
+        area[p] = sys->area;
+        for (int i = 0; i < P; i++) {
+            double e = 0.0;
+            for (int d = 0; d < ns; d++) {
+                /* region tags are 1..nnode of the region mesh */
+                int k = nodes[sys->dof_tag[d] - 1];
+                int f = full[6 * k + sys->dof_comp[d] - 1];
+                x[d] = f >= 0 ? PZ_AT(X, f, i) : 0.0;
+            }
+            rd_sparse_mv(sys->K, x, y);                  /* y = K_p x */
+            for (int d = 0; d < ns; d++) e += x[d] * y[d];
+            PZ_AT(raw, p, i) = e;
+        }
+        PZ_FREE(c, &x);
+        PZ_FREE(c, &y);
+        PZ_FREE(c, &nodes);
+        fe_system_free(c, &sys);
+    }
+    fe_system_free(c, &sys);
+    pz_free(c, nodes);
+    pz_free(c, x);
+    pz_free(c, y);
+    return st;
+}
+
 int rd_patch_energy(pz_ctx *c, const fe_mesh *mesh, const fe_model *model,
                     const pz_mat *dofmap, const char *dofmap_name,
                     const rd_modes *md, int P, pz_mat **energy, double **area)
 {
     int st = PZ_OK, np = model->npatch;
-    int *full = NULL, *nodes = NULL;
-    double *x = NULL, *y = NULL;
-    fe_system *sys = NULL;
+    int *full = NULL;
 
     *energy = NULL;
     *area = NULL;
@@ -188,42 +241,18 @@ int rd_patch_energy(pz_ctx *c, const fe_mesh *mesh, const fe_model *model,
     if (st != PZ_OK) goto done;
     *area = (double *)pz_calloc(c, (size_t)np, sizeof(double));
     if (*area == NULL) { st = PZ_ERR_NOMEM; goto done; }
-    for (int p = 0; p < np && st == PZ_OK; p++) {
-        int ns;
-        st = rd_region_system(c, mesh, model, p, &sys, &nodes);
-        if (st != PZ_OK) break;
-        ns = sys->n;
-        x = (double *)pz_malloc(c, (size_t)ns, sizeof *x);
-        y = (double *)pz_malloc(c, (size_t)ns, sizeof *y);
-        if (x == NULL || y == NULL) { st = PZ_ERR_NOMEM; break; }
-        (*area)[p] = sys->area;
-        for (int i = 0; i < P; i++) {
-            double e = 0.0;
-            for (int d = 0; d < ns; d++) {
-                /* region tags are 1..nnode of the region mesh */
-                int k = nodes[sys->dof_tag[d] - 1];
-                int f = full[6 * k + sys->dof_comp[d] - 1];
-                x[d] = f >= 0 ? PZ_AT(md->Phi, f, i) : 0.0;
-            }
-            rd_sparse_mv(sys->K, x, y);                  /* y = K_p x */
-            for (int d = 0; d < ns; d++) e += x[d] * y[d];
-            /* fraction of the mode's strain energy, phi' K phi = lambda */
-            PZ_AT(*energy, p, i) = md->lambda[i] > 0 ? e / md->lambda[i] : 0.0;
-        }
-        PZ_FREE(c, &x);
-        PZ_FREE(c, &y);
-        PZ_FREE(c, &nodes);
-        fe_system_free(c, &sys);
-    }
+    st = rd_patch_energy_raw(c, mesh, model, NULL, full, md->Phi, P, *energy,
+                             *area);
+    /* fraction of the mode's strain energy, phi' K phi = lambda */
+    for (int p = 0; st == PZ_OK && p < np; p++)
+        for (int i = 0; i < P; i++)
+            PZ_AT(*energy, p, i) = md->lambda[i] > 0
+                                   ? PZ_AT(*energy, p, i) / md->lambda[i] : 0.0;
 done:
     if (st != PZ_OK) {
         pz_mat_free(c, energy);
         PZ_FREE(c, area);
     }
-    fe_system_free(c, &sys);
     pz_free(c, full);
-    pz_free(c, nodes);
-    pz_free(c, x);
-    pz_free(c, y);
     return st;
 }

@@ -422,8 +422,7 @@ static int rd_fclose(pz_ctx *c, const char *path, FILE *f, int st)
     return st;
 }
 
-/* Largest translation |u_p| of column i of U */
-static double rd_umax(const pz_mat *U, int i)
+double rd_modes_umax(const pz_mat *U, int i)
 {
     double mx = 0;
     for (int p = 0; 3 * p < U->m; p++) {
@@ -434,13 +433,10 @@ static double rd_umax(const pz_mat *U, int i)
     return mx;
 }
 
-/* One VTU: the mesh, field data (freq_hz, mode_number for modes i0..i1-1),
- * point data node_tag and the vectors: names[i] = column i0 + i of U
- * times scale[i]. */
-static int rd_write_vtu(pz_ctx *c, const char *path, const rd_vtu_mesh *m,
-                        const pz_mat *U, int i0, int i1,
-                        const char *const *names, const double *scale,
-                        const double *freq_hz, const int *number)
+int rd_modes_vtu_write(pz_ctx *c, const char *path, const rd_vtu_mesh *m,
+                       const pz_mat *U, int i0, int i1,
+                       const char *const *names, const double *scale,
+                       const double *freq_hz, const int *number)
 {
     FILE *f;
     int st = rd_fopen(c, path, &f);
@@ -553,6 +549,55 @@ static int rd_run_gnuplot(const char *dir)
     return WIFEXITED(status) ? WEXITSTATUS(status) : 1;
 }
 
+int rd_modes_pvd_write(pz_ctx *c, const char *path, int r,
+                       const int *number, const char *ext)
+{
+    FILE *f;
+    int st = rd_fopen(c, path, &f);
+    if (st != PZ_OK) return st;
+    fprintf(f, "<?xml version=\"1.0\"?>\n<!-- piezoshell reduce: one data set"
+            " per mode (timestep = mode number); in ParaView apply Warp By"
+            " Vector on \"displacement\" (largest translation 1) and step"
+            " through the modes with the time controls -->\n<VTKFile"
+            " type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">"
+            "\n<Collection>\n");
+    for (int i = 0; i < r; i++)
+        fprintf(f, "<DataSet timestep=\"%d\" group=\"\" part=\"0\""
+                " file=\"modes/mode_%d.%s\"/>\n", number[i], number[i], ext);
+    fprintf(f, "</Collection>\n</VTKFile>\n");
+    return rd_fclose(c, path, f, st);
+}
+
+int rd_modes_pvtu_write(pz_ctx *c, const char *path, const rd_vtu_mesh *m,
+                        int nvec, const char *const *names, int npieces,
+                        const char *piece_prefix)
+{
+    FILE *f;
+    int st = rd_fopen(c, path, &f);
+    if (st != PZ_OK) return st;
+    fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"PUnstructuredGrid\""
+            " version=\"0.1\" byte_order=\"LittleEndian\">\n"
+            "<PUnstructuredGrid GhostLevel=\"0\">\n<PPoints>\n<PDataArray"
+            " type=\"Float64\" NumberOfComponents=\"3\"/>\n</PPoints>\n");
+    if (m->ncd > 0) {
+        fprintf(f, "<PCellData Scalars=\"%s\">\n", m->cd_name[0]);
+        for (int a = 0; a < m->ncd; a++)
+            fprintf(f, "<PDataArray type=\"Int64\" Name=\"%s\"/>\n",
+                    m->cd_name[a]);
+        fprintf(f, "</PCellData>\n");
+    }
+    fprintf(f, "<PPointData Scalars=\"node_tag\" Vectors=\"%s\">\n"
+            "<PDataArray type=\"Int64\" Name=\"node_tag\"/>\n", names[0]);
+    for (int i = 0; i < nvec; i++)
+        fprintf(f, "<PDataArray type=\"Float64\" Name=\"%s\""
+                " NumberOfComponents=\"3\"/>\n", names[i]);
+    fprintf(f, "</PPointData>\n");
+    for (int k = 0; k < npieces; k++)
+        fprintf(f, "<Piece Source=\"%s%d.vtu\"/>\n", piece_prefix, k);
+    fprintf(f, "</PUnstructuredGrid>\n</VTKFile>\n");
+    return rd_fclose(c, path, f, st);
+}
+
 int rd_modes_view_write(pz_ctx *c, const char *dir, const rd_vtu_mesh *m,
                         const pz_mat *U, const double *freq_hz,
                         const int *number, int npng, int *npng_done)
@@ -577,7 +622,7 @@ int rd_modes_view_write(pz_ctx *c, const char *dir, const rd_vtu_mesh *m,
     /* modes.vtu: every mode, mass-normalized */
     path = pz_asprintf(c, "%s/modes.vtu", dir);
     if (path == NULL) { st = PZ_ERR_NOMEM; goto done; }
-    st = rd_write_vtu(c, path, m, U, 0, r, (const char *const *)names, scale,
+    st = rd_modes_vtu_write(c, path, m, U, 0, r, (const char *const *)names, scale,
                       freq_hz, number);
     PZ_FREE(c, &path);
     if (st != PZ_OK) goto done;
@@ -589,10 +634,10 @@ int rd_modes_view_write(pz_ctx *c, const char *dir, const rd_vtu_mesh *m,
     if (st != PZ_OK) goto done;
     for (int i = 0; i < r && st == PZ_OK; i++) {
         const char *disp = "displacement";
-        double mx = rd_umax(U, i), s1 = mx > 0 ? 1.0 / mx : 1.0;
+        double mx = rd_modes_umax(U, i), s1 = mx > 0 ? 1.0 / mx : 1.0;
         path = pz_asprintf(c, "%s/modes/mode_%d.vtu", dir, number[i]);
         if (path == NULL) { st = PZ_ERR_NOMEM; goto done; }
-        st = rd_write_vtu(c, path, m, U, i, i + 1, &disp, &s1, freq_hz,
+        st = rd_modes_vtu_write(c, path, m, U, i, i + 1, &disp, &s1, freq_hz,
                           number);
         PZ_FREE(c, &path);
     }
@@ -600,19 +645,7 @@ int rd_modes_view_write(pz_ctx *c, const char *dir, const rd_vtu_mesh *m,
     /* modes.pvd */
     path = pz_asprintf(c, "%s/modes.pvd", dir);
     if (path == NULL) { st = PZ_ERR_NOMEM; goto done; }
-    if ((st = rd_fopen(c, path, &f)) != PZ_OK) goto done;
-    fprintf(f, "<?xml version=\"1.0\"?>\n<!-- piezoshell reduce: one data set"
-            " per mode (timestep = mode number); in ParaView apply Warp By"
-            " Vector on \"displacement\" (largest translation 1) and step"
-            " through the modes with the time controls -->\n<VTKFile"
-            " type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">"
-            "\n<Collection>\n");
-    for (int i = 0; i < r; i++)
-        fprintf(f, "<DataSet timestep=\"%d\" group=\"\" part=\"0\""
-                " file=\"modes/mode_%d.vtu\"/>\n", number[i], number[i]);
-    fprintf(f, "</Collection>\n</VTKFile>\n");
-    st = rd_fclose(c, path, f, st);
-    f = NULL;
+    st = rd_modes_pvd_write(c, path, r, number, "vtu");
     PZ_FREE(c, &path);
     if (st != PZ_OK || npng <= 0) goto done;
 
@@ -631,7 +664,7 @@ int rd_modes_view_write(pz_ctx *c, const char *dir, const rd_vtu_mesh *m,
     st = rd_write_edges(c, path, m, U, -1, 0.0, 0.0);
     PZ_FREE(c, &path);
     for (int i = 0; i < npng && st == PZ_OK; i++) {
-        double mx = rd_umax(U, i);
+        double mx = rd_modes_umax(U, i);
         path = pz_asprintf(c, "%s/modes/mode_%d.dat", dir, number[i]);
         if (path == NULL) { st = PZ_ERR_NOMEM; goto done; }
         st = rd_write_edges(c, path, m, U, i, mx > 0 ? 0.1 * diag / mx : 0, mx);

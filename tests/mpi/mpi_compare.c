@@ -10,6 +10,7 @@
 #include "pz_test.h"
 #include "core/dense.h"
 #include "core/mm.h"
+#include "core/yaml.h"
 #include "mpi_compare.h"
 
 int mpit_run(const char *cmd, char *out, size_t size)
@@ -181,5 +182,260 @@ double mpit_shapes(const char *seq, const char *mpi, double tol)
     pz_mat_free(&c, &F);
     if (!(worst <= tol)) fail_msg("mode shapes differ: sin(angle) %.3g > %.3g",
                                   worst, tol);
+    return worst;
+}
+
+/* ---- participation.yaml: the strain-energy overlap ------------------- */
+
+double mpit_energy(const char *seq, const char *mpi, double rtol)
+{
+    pz_ctx c;
+    pz_ydoc *da = NULL, *db = NULL;
+    char pa[4096], pb[4096];
+    const pz_ynode *A, *B;
+    double worst = 0;
+    int nvals = 0;
+    pz_ctx_init(&c);
+    snprintf(pa, sizeof pa, "%s/reduce/participation.yaml", seq);
+    snprintf(pb, sizeof pb, "%s/reduce/participation.yaml", mpi);
+    assert_int_equal(pz_yaml_load_file(&c, pa, &da), PZ_OK);
+    assert_int_equal(pz_yaml_load_file(&c, pb, &db), PZ_OK);
+    A = pz_ymap_get(da->root, "patches");
+    B = pz_ymap_get(db->root, "patches");
+    if (A == NULL || B == NULL) fail_msg("no patches table in %s or %s", pa, pb);
+    assert_int_equal(A->n, B->n);
+    if (pz_ymap_get(db->root, "definition_energy") == NULL)
+        fail_msg("%s: no definition_energy", pb);
+    for (int j = 0; j < A->n; j++) {
+        const pz_ynode *pa_ = A->vals[j], *pb_ = pz_ymap_get(B, A->keys[j]->str);
+        static const char *const keys[] = {"energy", "energy_abs",
+                                           "score_energy", "area_m2"};
+        if (pb_ == NULL) fail_msg("%s: no patch %s", pb, A->keys[j]->str);
+        for (size_t k = 0; k < 4; k++) {
+            const pz_ynode *x = pz_ymap_get(pa_, keys[k]),
+                           *y = pz_ymap_get(pb_, keys[k]);
+            int n = 1;
+            if (x == NULL || y == NULL)
+                fail_msg("patch %s: no %s (sequential %p, mpi %p)",
+                         A->keys[j]->str, keys[k], (const void *)x,
+                         (const void *)y);
+            if (x->kind == PZ_Y_SEQ) {
+                assert_int_equal(y->kind, PZ_Y_SEQ);
+                assert_int_equal(x->n, y->n);
+                n = x->n;
+            }
+            for (int i = 0; i < n; i++) {
+                const pz_ynode *u = x->kind == PZ_Y_SEQ ? x->vals[i] : x,
+                               *v = y->kind == PZ_Y_SEQ ? y->vals[i] : y;
+                double a = strtod(u->str, NULL), b = strtod(v->str, NULL);
+                double rel = fabs(a - b) / fmax(fabs(a), 1e-300);
+                if (a == b) rel = 0;
+                if (!(rel <= rtol))
+                    fail_msg("patch %s %s[%d]: %.17g (sequential) vs %.17g"
+                             " (mpi): relative %.3g", A->keys[j]->str,
+                             keys[k], i, a, b, rel);
+                worst = fmax(worst, rel);
+                nvals++;
+            }
+        }
+    }
+    assert_true(nvals > 0);
+    pz_ydoc_free(&c, &da);
+    pz_ydoc_free(&c, &db);
+    return worst;
+}
+
+/* ---- the VTK pieces ---------------------------------------------------- */
+
+typedef struct vtkf {
+    char *buf;
+    int np, nc, narrays;
+    int64_t *tag;              /* np node tags */
+} vtkf;
+
+static int attr_int(const char *s, const char *name)
+{
+    char key[64];
+    const char *p;
+    snprintf(key, sizeof key, "%s=\"", name);
+    p = strstr(s, key);
+    if (p == NULL) fail_msg("no %s in '%.60s'", name, s);
+    return atoi(p + strlen(key));
+}
+
+/* the n numbers of the DataArray named name (NULL if absent) */
+static double *vtk_array(const char *buf, const char *name, size_t n)
+{
+    char key[128];
+    const char *p;
+    char *q;
+    double *v;
+    snprintf(key, sizeof key, "Name=\"%s\"", name);
+    p = strstr(buf, key);
+    if (p == NULL) return NULL;
+    p = strchr(p, '>') + 1;
+    v = (double *)malloc((n + 1) * sizeof *v);
+    for (size_t k = 0; k < n; k++) {
+        v[k] = strtod(p, &q);
+        if (q == p) fail_msg("array %s: value %zu is not a number", name, k);
+        p = q;
+    }
+    while (*p == ' ' || *p == '\n') p++;
+    if (strncmp(p, "</DataArray>", 12) != 0)
+        fail_msg("array %s has more than %zu values", name, n);
+    return v;
+}
+
+/* the next 'Name="mode_<digits>' at or after p (not mode_number) */
+static const char *next_mode(const char *p)
+{
+    while ((p = strstr(p, "Name=\"mode_")) != NULL) {
+        if (p[11] >= '0' && p[11] <= '9') return p;
+        p++;
+    }
+    return NULL;
+}
+
+static void vtk_read(const char *path, vtkf *f)
+{
+    FILE *fp = fopen(path, "rb");
+    long len;
+    const char *p;
+    double *t;
+    if (fp == NULL) fail_msg("cannot open %s", path);
+    fseek(fp, 0, SEEK_END);
+    len = ftell(fp);
+    fseek(fp, 0, SEEK_SET);
+    f->buf = (char *)malloc((size_t)len + 1);
+    if (fread(f->buf, 1, (size_t)len, fp) != (size_t)len) fail_msg("read %s", path);
+    f->buf[len] = '\0';
+    fclose(fp);
+    p = strstr(f->buf, "<Piece ");
+    if (p == NULL || strstr(f->buf, "type=\"UnstructuredGrid\"") == NULL)
+        fail_msg("%s: not an UnstructuredGrid with a Piece", path);
+    f->np = attr_int(p, "NumberOfPoints");
+    f->nc = attr_int(p, "NumberOfCells");
+    f->narrays = 0;
+    for (p = f->buf; (p = strstr(p, "<DataArray ")) != NULL; p++) f->narrays++;
+    t = vtk_array(f->buf, "node_tag", (size_t)f->np);
+    if (t == NULL) fail_msg("%s: no node_tag", path);
+    f->tag = (int64_t *)malloc(((size_t)f->np + 1) * sizeof(int64_t));
+    for (int k = 0; k < f->np; k++) f->tag[k] = (int64_t)t[k];
+    free(t);
+}
+
+static void vtk_free(vtkf *f)
+{
+    free(f->buf);
+    free(f->tag);
+}
+
+double mpit_vtk(const char *seq, const char *mpi, int np, double tol)
+{
+    char path[4096];
+    vtkf s, pc;
+    double worst = 0;
+    int nmode = 0, cells = 0;
+    int64_t maxtag = 0;
+    int *where = NULL;           /* node tag -> point of the sequential */
+    int sgn[64];
+
+    snprintf(path, sizeof path, "%s/reduce/modes.vtu", seq);
+    vtk_read(path, &s);
+    for (int k = 0; k < s.np; k++) if (s.tag[k] > maxtag) maxtag = s.tag[k];
+    where = (int *)malloc(((size_t)maxtag + 1) * sizeof *where);
+    for (int64_t t = 0; t <= maxtag; t++) where[t] = -1;
+    for (int k = 0; k < s.np; k++) where[s.tag[k]] = k;
+    for (const char *p = s.buf; (p = next_mode(p)) != NULL; p++) nmode++;
+    assert_true(nmode <= 64);
+    assert_true(nmode > 0);
+    /* the masters exist and name every piece */
+    {
+        static const char *const masters[] = {"modes.pvtu", "modes.pvd"};
+        for (int k = 0; k < 2; k++) {
+            FILE *fp;
+            char buf[1 << 16];
+            size_t n;
+            snprintf(path, sizeof path, "%s/reduce/%s", mpi, masters[k]);
+            fp = fopen(path, "rb");
+            if (fp == NULL) fail_msg("no %s", path);
+            n = fread(buf, 1, sizeof buf - 1, fp);
+            buf[n] = '\0';
+            fclose(fp);
+            if (k == 0) {
+                int pieces = 0;
+                for (const char *p = buf; (p = strstr(p, "<Piece ")) != NULL; p++)
+                    pieces++;
+                assert_int_equal(pieces, np);
+                assert_non_null(strstr(buf, "PUnstructuredGrid"));
+            } else {
+                int sets = 0;
+                for (const char *p = buf; (p = strstr(p, "<DataSet ")) != NULL; p++)
+                    sets++;
+                assert_int_equal(sets, nmode);
+                assert_non_null(strstr(buf, ".pvtu"));
+            }
+        }
+    }
+    for (int r = 0; r < np; r++) {
+        snprintf(path, sizeof path, "%s/reduce/modes/modes_p%d.vtu", mpi, r);
+        vtk_read(path, &pc);
+        cells += pc.nc;
+        /* points, connectivity, offsets, types, 4 cell data, node_tag,
+         * the modes; field data freq_hz, mode_number */
+        assert_int_equal(pc.narrays, 2 + 1 + 3 + 4 + 1 + nmode);
+        for (int i = 0; i < nmode; i++) {
+            char name[32];
+            const char *p = next_mode(s.buf);
+            double *a, *b, amax = 0, dp = 0, dm = 0, dif;
+            for (int k = 0; k < i; k++) p = next_mode(p + 1);
+            snprintf(name, sizeof name, "%.*s", (int)(strchr(p + 6, '"') - p - 6),
+                     p + 6);
+            a = vtk_array(s.buf, name, 3 * (size_t)s.np);
+            b = vtk_array(pc.buf, name, 3 * (size_t)pc.np);
+            if (b == NULL) fail_msg("%s: no %s", path, name);
+            for (int k = 0; k < 3 * s.np; k++) amax = fmax(amax, fabs(a[k]));
+            /* up to sign: the piece's values against the sequential ones
+             * at the same node tag */
+            for (int k = 0; k < pc.np; k++) {
+                int q = pc.tag[k] <= maxtag ? where[pc.tag[k]] : -1;
+                if (q < 0) fail_msg("%s: node tag %lld not in %s/reduce/"
+                                    "modes.vtu", path, (long long)pc.tag[k],
+                                    seq);
+                for (int d = 0; d < 3; d++) {
+                    dp = fmax(dp, fabs(b[3 * k + d] - a[3 * q + d]));
+                    dm = fmax(dm, fabs(b[3 * k + d] + a[3 * q + d]));
+                }
+            }
+            /* one sign per mode, over all pieces (piece 0 sets it) */
+            if (r == 0) sgn[i] = dp <= dm ? 1 : -1;
+            dif = sgn[i] > 0 ? dp : dm;
+            if (!(dif <= tol * amax))
+                fail_msg("%s %s: difference %.3g of %.3g (sign %d)", path,
+                         name, dif, amax, sgn[i]);
+            worst = fmax(worst, dif / amax);
+            free(a);
+            free(b);
+        }
+        vtk_free(&pc);
+        /* one file per mode and piece */
+        {
+            int nm = 0;
+            for (const char *p = s.buf; (p = next_mode(p)) != NULL; p++) {
+                int k = atoi(p + 11);
+                FILE *fp;
+                snprintf(path, sizeof path, "%s/reduce/modes/mode_%d_p%d.vtu",
+                         mpi, k, r);
+                fp = fopen(path, "rb");
+                if (fp == NULL) fail_msg("no %s", path);
+                fclose(fp);
+                nm++;
+            }
+            assert_int_equal(nm, nmode);
+        }
+    }
+    assert_int_equal(cells, s.nc);        /* the pieces cover the mesh once */
+    free(where);
+    vtk_free(&s);
     return worst;
 }

@@ -22,4 +22,17 @@ double mpit_freq(const char *dir_a, const char *dir_b, const char *sub,
  * principal angles below tol.  Returns it. */
 double mpit_shapes(const char *seq, const char *mpi, double tol);
 
+/* The strain-energy overlap (patches.<p>.energy, energy_abs,
+ * score_energy, area_m2) of seq's and mpi's participation.yaml agree to
+ * rtol relative, value by value.  Returns the largest relative
+ * difference. */
+double mpit_energy(const char *seq, const char *mpi, double rtol);
+/* mpi's modes.pvtu (np pieces), modes.pvd and the pieces
+ * modes/modes_p<r>.vtu, modes/mode_<k>_p<r>.vtu exist and parse; each
+ * piece has the arrays of seq's modes.vtu, the pieces' cells add up to
+ * its cells, and every mode_<k> value at a node equals seq's at the same
+ * node tag up to the mode's sign, to tol times the mode's largest value.
+ * Returns the largest such relative difference. */
+double mpit_vtk(const char *seq, const char *mpi, int np, double tol);
+
 #endif

@@ -82,12 +82,12 @@ static void check_design(const char *casepath, const char *seq,
 }
 
 static void check_case(const char *rel, const char *tag, const char *sets,
-                       int design)
+                       int design, int energy)
 {
     char seq[2048], m1[4096], m2[4096];
     const char *cs = pz_test_src(rel);
     char casepath[4096];
-    double f1, f2, s1, s2;
+    double f1, f2, s1, s2, e1 = -1, e2 = -1, v1, v2;
     snprintf(casepath, sizeof casepath, "%s", cs);
     snprintf(seq, sizeof seq, "%s", pz_test_tmpdir(tag));
     snprintf(m1, sizeof m1, "%s/np1", seq);
@@ -105,16 +105,27 @@ static void check_case(const char *rel, const char *tag, const char *sets,
     compare_dense(seq, m2, "truth/D.mtx", 1e-6);
     compare_dense(seq, m2, "truth/F.mtx", 1e-6);
     compare_dense(seq, m2, "A.mtx", 1e-8);
+    /* the strain-energy overlap of the patch regions (cases with
+     * patches), value by value */
+    if (energy) {
+        e1 = mpit_energy(seq, m1, 1e-8);
+        e2 = mpit_energy(seq, m2, 1e-8);
+    }
+    /* the VTK pieces against reduce's modes.vtu: its values are written
+     * %.9g, so 1e-7 of the mode's largest value, up to sign */
+    v1 = mpit_vtk(seq, m1, 1, 1e-7);
+    v2 = mpit_vtk(seq, m2, 2, 1e-7);
     if (design) check_design(casepath, seq, m2, sets);
     print_message("%s: max relative frequency difference %.2e (1 rank), "
-                  "%.2e (2 ranks); shapes sin(angle) %.2e, %.2e\n", rel, f1,
-                  f2, s1, s2);
+                  "%.2e (2 ranks); shapes sin(angle) %.2e, %.2e; energy "
+                  "overlap %.2e, %.2e; modes.pvtu pieces %.2e, %.2e\n", rel,
+                  f1, f2, s1, s2, e1, e2, v1, v2);
 }
 
 static void test_plate(void **state)
 {
     (void)state;
-    check_case("meshes/plate/plate.yaml", "mpi_plate", "", 1);
+    check_case("meshes/plate/plate.yaml", "mpi_plate", "", 1, 1);
 }
 
 /* design modes beyond the truth band (truth_fmax = 50 Hz holds one mode,
@@ -123,14 +134,14 @@ static void test_plate_beyond_truth(void **state)
 {
     (void)state;
     check_case("meshes/plate/plate.yaml", "mpi_plate_truth",
-               "--set reduce.truth_fmax=50", 0);
+               "--set reduce.truth_fmax=50", 0, 1);
 }
 
 static void test_scordelis(void **state)
 {
     (void)state;
     check_case("meshes/verification/scordelis.yaml", "mpi_scordelis",
-               "--set geometry.N=8", 0);
+               "--set geometry.N=8", 0, 0);
 }
 
 /* a copy of the plate case with its mesh path absolute and the given

@@ -47,6 +47,19 @@ int rd_patch_energy(pz_ctx *c, const fe_mesh *mesh, const fe_model *model,
                     const rd_modes *md, int P, pz_mat **energy,
                     double **area);
 
+/* The part of rd_patch_energy a distributed program sums over its ranks:
+ * raw(p, i) = x_i' K_p' x_i (not divided by lambda_i) and area[p] over
+ * the elements e of patch p's region with emask[e] != 0 (emask NULL: all
+ * of them; mesh->nelem flags), x_i the mode values X(full[6 k + comp - 1],
+ * i) at region node k (mesh index) and component comp, 0 where full is
+ * -1.  raw (npatch x P, P <= X->n) and area (npatch) are filled; a patch
+ * with no element in emask gets 0.  Allocates nothing that survives.
+ * Status: as rd_patch_energy. */
+int rd_patch_energy_raw(pz_ctx *c, const fe_mesh *mesh,
+                        const fe_model *model, const unsigned char *emask,
+                        const int *full, const pz_mat *X, int P,
+                        pz_mat *raw, double *area);
+
 #ifdef __cplusplus
 }
 #endif

@@ -88,6 +88,29 @@ int rd_modes_view_write(pz_ctx *c, const char *dir, const rd_vtu_mesh *m,
                         const pz_mat *U, const double *freq_hz,
                         const int *number, int npng, int *npng_done);
 
+/* The pieces of rd_modes_view_write, for a writer of VTK's parallel
+ * format (piezoshell-mpi, docs/mpi.md):
+ * rd_modes_vtu_write: one VTU at path -- the mesh m, field data freq_hz
+ * and mode_number of modes i0..i1-1, point data node_tag and the vectors
+ * names[i] = column i0 + i of U times scale[i].  PZ_ERR_IO. */
+int rd_modes_vtu_write(pz_ctx *c, const char *path, const rd_vtu_mesh *m,
+                       const pz_mat *U, int i0, int i1,
+                       const char *const *names, const double *scale,
+                       const double *freq_hz, const int *number);
+/* Largest translation |u_p| over the points of column i of U. */
+double rd_modes_umax(const pz_mat *U, int i);
+/* modes.pvd at path: one DataSet per mode, file modes/mode_<k>.<ext>
+ * (ext "vtu", or "pvtu" for parallel pieces).  PZ_ERR_IO. */
+int rd_modes_pvd_write(pz_ctx *c, const char *path, int r,
+                       const int *number, const char *ext);
+/* A PUnstructuredGrid master at path over npieces pieces
+ * "<piece_prefix><k>.vtu" (relative to path's folder), declaring the cell
+ * data of m and the point data node_tag and the nvec vectors names[]
+ * (as rd_modes_vtu_write writes them).  PZ_ERR_IO. */
+int rd_modes_pvtu_write(pz_ctx *c, const char *path, const rd_vtu_mesh *m,
+                        int nvec, const char *const *names, int npieces,
+                        const char *piece_prefix);
+
 #ifdef __cplusplus
 }
 #endif
