@@ -174,6 +174,57 @@ static void test_energy_by_symmetry(void **state)
     plate_free(c, &p);
 }
 
+/* rd_patch_energy_raw on complementary element sets (as the ranks of
+ * piezoshell-mpi own them) sums to rd_patch_energy's terms times lambda,
+ * and the areas to the regions' areas: K_p is a sum of element matrices.
+ * An empty set gives zeros. */
+static void test_energy_raw_parts(void **state)
+{
+    pz_ctx *c = *state;
+    plate p;
+    pz_mat *E = NULL, *R[3] = {NULL, NULL, NULL};
+    double *area = NULL, ar[3][3];
+    unsigned char *mask[3];
+
+    plate_make(c, &p);
+    assert_int_equal(rd_patch_energy(c, p.m, &p.md, p.dm, "dofmap", p.modes, 4,
+                                     &E, &area), PZ_OK);
+    for (int t = 0; t < 3; t++) {
+        mask[t] = (unsigned char *)pz_calloc(c, (size_t)p.m->nelem, 1);
+        assert_non_null(mask[t]);
+        assert_int_equal(pz_mat_new(c, 3, 4, &R[t]), PZ_OK);
+    }
+    for (int e = 0; e < p.m->nelem; e++) {     /* a ragged split; t = 2 empty */
+        mask[0][e] = (unsigned char)(e % 3 == 0);
+        mask[1][e] = (unsigned char)(e % 3 != 0);
+    }
+    for (int t = 0; t < 3; t++)
+        assert_int_equal(rd_patch_energy_raw(c, p.m, &p.md, mask[t],
+                                             p.S->node_dof, p.modes->Phi, 4,
+                                             R[t], ar[t]), PZ_OK);
+    for (int q = 0; q < 3; q++) {
+        assert_close(ar[0][q] + ar[1][q], area[q], 1e-12, 0);
+        assert_true(ar[2][q] == 0.0);
+        for (int i = 0; i < 4; i++) {
+            double whole = PZ_AT(E, q, i) * p.modes->lambda[i];
+            /* x' K_p x sums large terms of both signs (membrane and
+             * drilling stiffness against small strains): parts and whole
+             * round differently, 1.4e-11 measured */
+            assert_close(PZ_AT(R[0], q, i) + PZ_AT(R[1], q, i), whole,
+                         1e-9, 0);
+            assert_true(PZ_AT(R[0], q, i) > 0 && PZ_AT(R[1], q, i) > 0);
+            assert_true(PZ_AT(R[2], q, i) == 0.0);
+        }
+    }
+    for (int t = 0; t < 3; t++) {
+        pz_free(c, mask[t]);
+        pz_mat_free(c, &R[t]);
+    }
+    pz_mat_free(c, &E);
+    pz_free(c, area);
+    plate_free(c, &p);
+}
+
 static void test_energy_faults(void **state)
 {
     pz_ctx *c = *state;
@@ -281,6 +332,9 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_energy_by_symmetry,
+                                        pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_energy_raw_parts,
                                         pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_energy_faults, pz_test_ctx_setup,
