@@ -13,7 +13,7 @@
 static void test_funnel(void **state)
 {
     char seq[2048], m1[4096], m2[4096], cs[4096];
-    double f1, f2, s1, s2;
+    double f1, f2, s1, s2, e1, e2, v1, v2;
     (void)state;
     snprintf(cs, sizeof cs, "%s", pz_test_src("meshes/funnel/funnel.yaml"));
     snprintf(seq, sizeof seq, "%s", pz_test_tmpdir("mpi_funnel"));
@@ -28,9 +28,17 @@ static void test_funnel(void **state)
     mpit_freq(seq, m2, "truth/", 1e-8);
     s1 = mpit_shapes(seq, m1, 1e-6);
     s2 = mpit_shapes(seq, m2, 1e-6);
+    /* the three design modes are well apart (9.57, 23.3, 31.4 Hz): the
+     * strain-energy overlap and the VTK pieces compare mode by mode
+     * (4e-8 relative measured on the smallest overlap values, 2 ranks) */
+    e1 = mpit_energy(seq, m1, 1e-6);
+    e2 = mpit_energy(seq, m2, 1e-6);
+    v1 = mpit_vtk(seq, m1, 1, 1e-7);
+    v2 = mpit_vtk(seq, m2, 2, 1e-7);
     print_message("funnel: max relative frequency difference %.2e (1 rank), "
-                  "%.2e (2 ranks); shapes sin(angle) %.2e, %.2e\n", f1, f2,
-                  s1, s2);
+                  "%.2e (2 ranks); shapes sin(angle) %.2e, %.2e; energy "
+                  "overlap %.2e, %.2e; modes.pvtu pieces %.2e, %.2e\n", f1,
+                  f2, s1, s2, e1, e2, v1, v2);
 }
 
 int main(void)
