@@ -640,8 +640,9 @@ static void usage(FILE *f)
             "assembles its share of\nthe elements, SLEPc finds the modes "
             "(Krylov-Schur, shift-and-invert, MUMPS), rank 0\nwrites "
             "OUTDIR/reduce/ (docs/mpi.md, docs/reduce.md); --shapes also "
-            "writes Phi_m.petsc\nand dofmap.mtx.  OUTDIR defaults to "
-            "out/<case name>.\n");
+            "writes Phi_m.petsc,\ndofmap.mtx and the shapes for ParaView "
+            "(modes.pvtu, modes.pvd, one piece per rank\nin modes/).  "
+            "OUTDIR defaults to out/<case name>.\n");
 }
 
 static void print_warnings(pz_ctx *c)

@@ -8,6 +8,8 @@
  *   solve.c    SLEPc Krylov-Schur shift-and-invert (MUMPS), inertia counts
  *              (MUMPS), Rayleigh-Ritz, the checks of reduce/modes.h, and
  *              the modal projections the state space needs
+ *   output.c   the VTK pieces of the shapes (--shapes) and the
+ *              strain-energy overlap, from ghosted mode values
  *   main.c     the command, the stage folder (rank 0 writes)
  */
 #ifndef PZM_H
