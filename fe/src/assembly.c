@@ -18,6 +18,7 @@
  * PZ_ERR_NOMEM; PZ_ERR_NUMERIC (CHOLMOD failure, residual check).
  */
 #include "fe/model.h"
+#include "fe/part.h"
 #include "core/mem.h"
 
 #include <math.h>
@@ -158,9 +159,8 @@ static void cm_view(const pz_sparse *A, cholmod_sparse *S)
     pz_error_at((c), PZ_ERR_INPUT, "fe_assemble", __FILE__, __LINE__, \
                 __VA_ARGS__)
 
-static const fe_group *need_group(pz_ctx *c, const fe_mesh *mesh,
-                                  const char *group, const char *who,
-                                  int *st)
+const fe_group *fe_group_need(pz_ctx *c, const fe_mesh *mesh,
+                              const char *group, const char *who, int *st)
 {
     const fe_group *g = fe_mesh_group(mesh, group);
     if (g == NULL) {
@@ -174,6 +174,162 @@ static const fe_group *need_group(pz_ctx *c, const fe_mesh *mesh,
         return NULL;
     }
     return g;
+}
+
+/* ---- the DOF numbering (fe/part.h): sections, patch faces, supports,
+ * with their checks; fe_assemble and the distributed assembly share it ---- */
+
+void fe_layout_free(pz_ctx *c, fe_layout **L)
+{
+    if (L == NULL || *L == NULL) return;
+    pz_free(c, (*L)->node_dof);
+    pz_free(c, (*L)->active);
+    pz_free(c, (*L)->elem_section);
+    pz_free(c, (*L)->ptop);
+    pz_free(c, (*L)->pbot);
+    PZ_FREE(c, L);
+}
+
+int fe_layout_build(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
+                    fe_layout **out)
+{
+    fe_layout *L = NULL;
+    unsigned *fixed = NULL;
+    int st = PZ_OK, e, k, i, n = 0;
+    char who[256];
+
+    *out = NULL;
+    L = (fe_layout *)pz_calloc(c, 1, sizeof *L);
+    if (L == NULL) return PZ_ERR_NOMEM;
+    L->nnode = mesh->nnode;
+    L->nelem = mesh->nelem;
+    L->elem_section = (int *)pz_malloc(c, (size_t)mesh->nelem + 1, sizeof(int));
+    L->ptop = (int *)pz_malloc(c, (size_t)mesh->nelem + 1, sizeof(int));
+    L->pbot = (int *)pz_malloc(c, (size_t)mesh->nelem + 1, sizeof(int));
+    L->active = (int *)pz_calloc(c, (size_t)mesh->nnode + 1, sizeof(int));
+    L->node_dof = (int *)pz_malloc(c, 6 * (size_t)mesh->nnode + 1, sizeof(int));
+    fixed = (unsigned *)pz_calloc(c, (size_t)mesh->nnode + 1, sizeof(unsigned));
+    if (!L->elem_section || !L->ptop || !L->pbot || !L->active ||
+        !L->node_dof || !fixed) {
+        st = PZ_ERR_NOMEM;
+        goto done;
+    }
+    for (e = 0; e < mesh->nelem; e++)
+        L->elem_section[e] = L->ptop[e] = L->pbot[e] = -1;
+    for (k = 0; k < md->nsection; k++) {
+        const fe_section_def *s = &md->section[k];
+        const fe_group *g = fe_group_need(c, mesh, s->group, s->name, &st);
+        int j;
+        if (g == NULL) goto done;
+        if (s->nply <= 0) {
+            st = AERR(c, "%s: no layers", s->name);
+            goto done;
+        }
+        for (j = 0; j < s->nply; j++)
+            if (!(s->ply[j].thickness > 0)) {
+                st = AERR(c, "%s: layer %d: thickness %g "
+                              "must be > 0", s->name, j + 1,
+                              s->ply[j].thickness);
+                goto done;
+            }
+        if (g->dim != 2) {
+            st = AERR(c, "%s: group '%s' is not a surface "
+                          "group", s->name, s->group);
+            goto done;
+        }
+        for (j = 0; j < g->nelem; j++) {
+            int el = g->elem[j];
+            if (L->elem_section[el] >= 0) {
+                st = AERR(c, "%s:%d: element %lld is in "
+                              "two sections, %s and %s", mesh->path,
+                              mesh->eline[el], (long long)mesh->etag[el],
+                              md->section[L->elem_section[el]].name,
+                              s->name);
+                goto done;
+            }
+            L->elem_section[el] = k;
+        }
+    }
+    if (md->nsection == 0) {
+        st = AERR(c, "the model has no sections");
+        goto done;
+    }
+    for (k = 0; k < md->npatch; k++) {
+        const fe_patch_def *p = &md->patch[k];
+        const fe_group *g;
+        int j;
+        snprintf(who, sizeof(who), "patch %s", p->name);
+        g = fe_group_need(c, mesh, p->group, who, &st);
+        if (g == NULL) goto done;
+        if (g->dim != 2 || g->nelem == 0) {
+            st = AERR(c, "%s: group '%s' has no surface "
+                          "elements (an empty patch)", p->name, p->group);
+            goto done;
+        }
+        if (p->mat == NULL || p->mat->type != FE_MAT_PIEZO) {
+            st = AERR(c, "%s: the material is not "
+                          "piezoelectric", p->name);
+            goto done;
+        }
+        if (!(p->thickness > 0)) {
+            st = AERR(c, "%s: thickness %g must be > 0",
+                          p->name, p->thickness);
+            goto done;
+        }
+        for (j = 0; j < g->nelem; j++) {
+            int el = g->elem[j], *slot;
+            if (L->elem_section[el] < 0) {
+                st = AERR(c, "%s:%d: %s: element %lld "
+                              "belongs to no section", mesh->path,
+                              mesh->eline[el], p->name,
+                              (long long)mesh->etag[el]);
+                goto done;
+            }
+            slot = p->side == FE_SIDE_BOTTOM ? &L->pbot[el] : &L->ptop[el];
+            if (*slot >= 0) {
+                st = AERR(c, "%s:%d: patches %s and %s "
+                              "overlap on the %s face of element %lld",
+                              mesh->path, mesh->eline[el],
+                              md->patch[*slot].name, p->name,
+                              p->side == FE_SIDE_BOTTOM ? "bottom" : "top",
+                              (long long)mesh->etag[el]);
+                goto done;
+            }
+            *slot = k;
+        }
+    }
+    for (e = 0; e < mesh->nelem; e++) {
+        if (L->elem_section[e] < 0) continue;
+        L->nshell++;
+        for (i = mesh->eptr[e]; i < mesh->eptr[e + 1]; i++)
+            L->active[mesh->enode[i]] = 1;
+    }
+    for (k = 0; k < md->nsupport; k++) {
+        const fe_support_def *sp = &md->support[k];
+        const fe_group *g = fe_group_need(c, mesh, sp->group, sp->name, &st);
+        int j;
+        if (g == NULL) goto done;
+        for (j = 0; j < g->nnode; j++) {
+            if (!L->active[g->node[j]]) {
+                st = AERR(c, "%s: node %lld of group '%s' "
+                              "is not a node of the shell", sp->name,
+                              (long long)mesh->ntag[g->node[j]], sp->group);
+                goto done;
+            }
+            fixed[g->node[j]] |= sp->fix;
+        }
+    }
+    for (i = 0; i < mesh->nnode; i++)
+        for (k = 0; k < 6; k++)
+            L->node_dof[6 * i + k] =
+                L->active[i] && !(fixed[i] & (1u << k)) ? n++ : -1;
+    L->n = n;
+    *out = L;
+    L = NULL;
+done:
+    pz_free(c, fixed);
+    fe_layout_free(c, &L);
+    return st;
 }
 
 /* Re-raise an element error with the element's file, line and tag. */
@@ -660,8 +816,9 @@ int fe_assemble(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
     fe_system *S = NULL;
     trip tK = {0, 0, NULL, NULL, NULL};
     trip tP = {0, 0, NULL, NULL, NULL}, tA = {0, 0, NULL, NULL, NULL};
-    int *ptop = NULL, *pbot = NULL, *active = NULL, *pch = NULL;
-    unsigned *fixed = NULL;
+    const int *ptop = NULL, *pbot = NULL, *active = NULL;
+    int *pch = NULL;
+    fe_layout *L = NULL;
     fe_layer *lay = NULL;
     double *kv = NULL;
     fe_shell_out *eo = NULL;
@@ -680,134 +837,22 @@ int fe_assemble(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
     S = (fe_system *)pz_calloc(c, 1, sizeof(fe_system));
     if (S == NULL) return PZ_ERR_NOMEM;
     S->nnode = mesh->nnode;
-    S->elem_section = (int *)pz_malloc(c, (size_t)mesh->nelem + 1,
-                                       sizeof(int));
-    ptop = (int *)pz_malloc(c, (size_t)mesh->nelem + 1, sizeof(int));
-    pbot = (int *)pz_malloc(c, (size_t)mesh->nelem + 1, sizeof(int));
-    active = (int *)pz_calloc(c, (size_t)mesh->nnode + 1, sizeof(int));
-    fixed = (unsigned *)pz_calloc(c, (size_t)mesh->nnode + 1,
-                                  sizeof(unsigned));
-    S->node_dof = (int *)pz_malloc(c, 6 * (size_t)mesh->nnode + 1,
-                                   sizeof(int));
     eo = (fe_shell_out *)pz_malloc(c, 1, sizeof(fe_shell_out));
-    if (!S->elem_section || !ptop || !pbot || !active || !fixed ||
-        !S->node_dof || !eo) {
-        st = PZ_ERR_NOMEM;
-        goto done;
-    }
-    for (e = 0; e < mesh->nelem; e++) S->elem_section[e] = ptop[e] =
-                                                        pbot[e] = -1;
-
-    /* sections -> elements */
-    for (k = 0; k < md->nsection; k++) {
-        const fe_section_def *s = &md->section[k];
-        const fe_group *g = need_group(c, mesh, s->group, s->name, &st);
-        int j;
-        if (g == NULL) goto done;
-        if (s->nply > maxply) maxply = s->nply;
-        if (s->nply <= 0) {
-            st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: no layers", s->name);
-            goto done;
-        }
-        for (j = 0; j < s->nply; j++)
-            if (!(s->ply[j].thickness > 0)) {
-                st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: layer %d: thickness %g "
-                              "must be > 0", s->name, j + 1,
-                              s->ply[j].thickness);
-                goto done;
-            }
-        if (g->dim != 2) {
-            st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: group '%s' is not a surface "
-                          "group", s->name, s->group);
-            goto done;
-        }
-        for (j = 0; j < g->nelem; j++) {
-            int el = g->elem[j];
-            if (S->elem_section[el] >= 0) {
-                st = PZ_ERROR(c, PZ_ERR_INPUT, "%s:%d: element %lld is in "
-                              "two sections, %s and %s", mesh->path,
-                              mesh->eline[el], (long long)mesh->etag[el],
-                              md->section[S->elem_section[el]].name,
-                              s->name);
-                goto done;
-            }
-            S->elem_section[el] = k;
-        }
-    }
-    if (md->nsection == 0) {
-        st = PZ_ERROR(c, PZ_ERR_INPUT, "the model has no sections");
-        goto done;
-    }
-    /* patches -> element faces */
-    for (k = 0; k < md->npatch; k++) {
-        const fe_patch_def *p = &md->patch[k];
-        const fe_group *g;
-        int j;
-        snprintf(who, sizeof(who), "patch %s", p->name);
-        g = need_group(c, mesh, p->group, who, &st);
-        if (g == NULL) goto done;
-        if (g->dim != 2 || g->nelem == 0) {
-            st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: group '%s' has no surface "
-                          "elements (an empty patch)", p->name, p->group);
-            goto done;
-        }
-        if (p->mat == NULL || p->mat->type != FE_MAT_PIEZO) {
-            st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: the material is not "
-                          "piezoelectric", p->name);
-            goto done;
-        }
-        if (!(p->thickness > 0)) {
-            st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: thickness %g must be > 0",
-                          p->name, p->thickness);
-            goto done;
-        }
-        for (j = 0; j < g->nelem; j++) {
-            int el = g->elem[j], *slot;
-            if (S->elem_section[el] < 0) {
-                st = PZ_ERROR(c, PZ_ERR_INPUT, "%s:%d: %s: element %lld "
-                              "belongs to no section", mesh->path,
-                              mesh->eline[el], p->name,
-                              (long long)mesh->etag[el]);
-                goto done;
-            }
-            slot = p->side == FE_SIDE_BOTTOM ? &pbot[el] : &ptop[el];
-            if (*slot >= 0) {
-                st = PZ_ERROR(c, PZ_ERR_INPUT, "%s:%d: patches %s and %s "
-                              "overlap on the %s face of element %lld",
-                              mesh->path, mesh->eline[el],
-                              md->patch[*slot].name, p->name,
-                              p->side == FE_SIDE_BOTTOM ? "bottom" : "top",
-                              (long long)mesh->etag[el]);
-                goto done;
-            }
-            *slot = k;
-        }
-    }
-    /* active nodes, supports, DOF numbering */
-    for (e = 0; e < mesh->nelem; e++) {
-        if (S->elem_section[e] < 0) continue;
-        for (i = mesh->eptr[e]; i < mesh->eptr[e + 1]; i++)
-            active[mesh->enode[i]] = 1;
-    }
-    for (k = 0; k < md->nsupport; k++) {
-        const fe_support_def *sp = &md->support[k];
-        const fe_group *g = need_group(c, mesh, sp->group, sp->name, &st);
-        int j;
-        if (g == NULL) goto done;
-        for (j = 0; j < g->nnode; j++) {
-            if (!active[g->node[j]]) {
-                st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: node %lld of group '%s' "
-                              "is not a node of the shell", sp->name,
-                              (long long)mesh->ntag[g->node[j]], sp->group);
-                goto done;
-            }
-            fixed[g->node[j]] |= sp->fix;
-        }
-    }
-    for (i = 0; i < mesh->nnode; i++)
-        for (k = 0; k < 6; k++)
-            S->node_dof[6 * i + k] =
-                active[i] && !(fixed[i] & (1u << k)) ? n++ : -1;
+    if (eo == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    /* sections -> elements, patches -> element faces, active nodes,
+     * supports, DOF numbering */
+    st = fe_layout_build(c, mesh, md, &L);
+    if (st) goto done;
+    S->elem_section = L->elem_section;
+    S->node_dof = L->node_dof;
+    L->elem_section = NULL;
+    L->node_dof = NULL;
+    ptop = L->ptop;
+    pbot = L->pbot;
+    active = L->active;
+    n = L->n;
+    for (k = 0; k < md->nsection; k++)
+        if (md->section[k].nply > maxply) maxply = md->section[k].nply;
     S->n = n;
     S->dof_tag = (int64_t *)pz_malloc(c, (size_t)n + 1, sizeof(int64_t));
     S->dof_comp = (int *)pz_malloc(c, (size_t)n + 1, sizeof(int));
@@ -1085,7 +1130,7 @@ int fe_assemble(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
                              pt[k].dir[2] * pt[k].dir[2]);
             int q;
             snprintf(who, sizeof(who), "%s", pt[k].name);
-            g = need_group(c, mesh, pt[k].group, who, &st);
+            g = fe_group_need(c, mesh, pt[k].group, who, &st);
             if (g == NULL) break;
             if (g->nnode != 1 || !active[g->node[0]]) {
                 st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: group '%s' must be one "
@@ -1173,10 +1218,7 @@ done:
     trip_free(c, &tK);
     trip_free(c, &tP);
     trip_free(c, &tA);
-    pz_free(c, ptop);
-    pz_free(c, pbot);
-    pz_free(c, active);
-    pz_free(c, fixed);
+    fe_layout_free(c, &L);           /* ptop, pbot, active */
     pz_free(c, order);
     pz_free(c, ocount);
     pz_free(c, lay);
@@ -1380,7 +1422,7 @@ int fe_load_area(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
     if (!(dn > 0))
         return PZ_ERROR(c, PZ_ERR_INPUT, "area load: zero direction");
     if (group != NULL) {
-        g = need_group(c, mesh, group, "area load", &st);
+        g = fe_group_need(c, mesh, group, "area load", &st);
         if (g == NULL) return st;
     }
     for (k = 0; k < md->nsection; k++)
@@ -1419,7 +1461,7 @@ int fe_load_line(pz_ctx *c, const fe_mesh *mesh, const fe_system *sys,
     int st = PZ_OK, j, nline = 0;
     if (!(dn > 0))
         return PZ_ERROR(c, PZ_ERR_INPUT, "line load: zero direction");
-    g = need_group(c, mesh, group, "line load", &st);
+    g = fe_group_need(c, mesh, group, "line load", &st);
     if (g == NULL) return st;
     for (j = 0; j < g->nelem; j++) {
         int e = g->elem[j], a, b;

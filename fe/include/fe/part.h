@@ -42,12 +42,19 @@ typedef struct fe_layout {
     int *ptop, *pbot;      /* nelem: patch on the top / bottom face, -1    */
 } fe_layout;
 
-/* The DOF numbering of fe_assemble and its checks of the model's groups,
- * sections, patches and supports (the same PZ_ERR_INPUT messages).
+/* The DOF numbering and the checks of the model's groups, sections,
+ * patches and supports (PZ_ERR_INPUT): fe_assemble's own first step, so
+ * the distributed assembly numbers exactly as it does.
  * Allocates *L (fe_layout_free).  PZ_ERR_NOMEM. */
 int fe_layout_build(pz_ctx *c, const fe_mesh *mesh, const fe_model *md,
                     fe_layout **L);
 void fe_layout_free(pz_ctx *c, fe_layout **L);
+
+/* The mesh's physical group `group`, or NULL with *st = PZ_ERR_INPUT (the
+ * message names who, the group and the mesh file) when it is missing or
+ * empty: the check fe_assemble makes of every group the model names. */
+const fe_group *fe_group_need(pz_ctx *c, const fe_mesh *mesh,
+                              const char *group, const char *who, int *st);
 
 typedef struct fe_part {
     fe_system *sys;        /* fe_assemble of the part (local DOFs), or
