@@ -29,6 +29,7 @@
 #include "reduce/ss.h"
 #include "reduce/stage.h"
 #include "pzm.h"
+#include "rd_internal.h"
 
 static int opt_shapes = 0;
 static int run_started = 0;
@@ -113,58 +114,6 @@ static int read_ropts(pz_ctx *c, const pz_case *cs, ropts *r)
     return PZ_OK;
 }
 
-/* reduce.damping as reduce's stage reads it (one ratio, a list, or
- * rayleigh: fe's alpha M + beta K projected) */
-static int damping_opts(pz_ctx *c, const pz_case *cs, int r, int rayleigh,
-                        rd_ss_opts *o, double **zetas)
-{
-    const pz_ynode *n = pz_case_node(cs, "reduce.damping");
-    char where[512];
-    *zetas = NULL;
-    o->damping = RD_DAMP_ZETA;
-    o->zeta = 0.01;
-    if (n == NULL) return PZ_OK;
-    pz_case_where(cs, "reduce.damping", where, sizeof where);
-    if (n->kind == PZ_Y_SCALAR && n->str != NULL &&
-        strcmp(n->str, "rayleigh") == 0) {
-        if (!rayleigh)
-            return PZ_ERROR(c, PZ_ERR_INPUT, "%s: reduce.damping = rayleigh,"
-                            " but the case has no damping.alpha or "
-                            "damping.beta (give fe its Rayleigh coefficients)",
-                            where);
-        o->damping = RD_DAMP_MATRIX;
-        return PZ_OK;
-    }
-    if (n->kind == PZ_Y_SCALAR) {
-        int st = pz_ynode_real(c, cs->doc, n, "reduce.damping", &o->zeta);
-        if (st == PZ_OK && !(o->zeta >= 0.0 && o->zeta < 1.0))
-            st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: reduce.damping = %g is out of"
-                          " range [0, 1)", where, o->zeta);
-        return st;
-    }
-    if (n->kind == PZ_Y_SEQ) {
-        double *z = (double *)pz_malloc(c, (size_t)(r > 0 ? r : 1), sizeof *z);
-        if (z == NULL) return PZ_ERR_NOMEM;
-        for (int i = 0; i < r; i++) {
-            const pz_ynode *e = n->n > 0 ? n->vals[i < n->n ? i : n->n - 1] : NULL;
-            int st = e ? pz_ynode_real(c, cs->doc, e, "reduce.damping", &z[i])
-                       : PZ_ERROR(c, PZ_ERR_INPUT, "%s: reduce.damping is an"
-                                  " empty list", where);
-            if (st == PZ_OK && !(z[i] >= 0.0 && z[i] < 1.0))
-                st = PZ_ERROR(c, PZ_ERR_INPUT, "%s: reduce.damping[%d] = %g"
-                              " is out of range [0, 1)", where, i, z[i]);
-            if (st != PZ_OK) { pz_free(c, z); return st; }
-        }
-        o->damping = RD_DAMP_ZETAS;
-        o->zetas = z;
-        o->nzetas = r;
-        *zetas = z;
-        return PZ_OK;
-    }
-    return PZ_ERROR(c, PZ_ERR_INPUT, "%s: reduce.damping must be a ratio, a"
-                    " list of ratios, or rayleigh", where);
-}
-
 /* ---- state space in the modal coordinates of a solved set --------------- */
 
 /* sub: a selection (rd_modes_subset) of set->md; D0, F0: Cy A^{-1} Bu, Ew
@@ -178,7 +127,11 @@ static int build_ss(pz_ctx *c, const pz_case *cs, const pzm_model *m,
     pz_sparse *Dd = NULL;
     int st, R = set->r, r = sub->r;
     rd_ss_opts_init(&so);
-    st = damping_opts(c, cs, r, m->cm->model.rayleigh, &so, &z);
+    /* reduce.damping as reduce's stage reads it; rayleigh: fe's alpha M +
+     * beta K projected here */
+    st = rd_damping_opts(c, cs, r, m->cm->model.rayleigh,
+                         "the case has no damping.alpha or damping.beta",
+                         &so, &z);
     if (st != PZ_OK) goto done;
     if (so.damping == RD_DAMP_MATRIX) {  /* Phi' (alpha M + beta K) Phi */
         int64_t q = 0;

@@ -17,6 +17,8 @@
 #include "core/ctx.h"
 #include "core/dense.h"
 #include "core/mm.h"
+#include "core/case.h"
+#include "reduce/ss.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -127,6 +129,17 @@ typedef struct rd_lanczos_in {
  * PZ_ERR_INTERNAL otherwise; a solve failure keeps its status. */
 int rd_lanczos_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
                    pz_mat **V, int *nconv, long *nops, double *t_solve);
+
+/* ---- stage.c --------------------------------------------------------- */
+
+/* The damping options of the case's reduce.damping for r modes: one ratio
+ * (default 0.01), a list of ratios (entries beyond it repeat the last),
+ * or rayleigh (RD_DAMP_MATRIX; the caller sets o->Dd or projects its own
+ * damping matrix).  have_dd: a Rayleigh damping matrix exists; no_dd says
+ * why not in the message.  *zetas: a new array for a list (free it),
+ * else NULL.  PZ_ERR_INPUT naming the case file and line, PZ_ERR_NOMEM. */
+int rd_damping_opts(pz_ctx *c, const pz_case *cs, int r, int have_dd,
+                    const char *no_dd, rd_ss_opts *o, double **zetas);
 
 /* ---- block.c --------------------------------------------------------- */
 

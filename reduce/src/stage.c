@@ -220,9 +220,8 @@ static int rd_write_ss(pz_ctx *c, pz_stage_writer *w, const char *prefix,
     return st;
 }
 
-/* The damping options of the case for r modes (zetas: new array) */
-static int rd_damping_opts(pz_ctx *c, const pz_case *cs, int r,
-                           const pz_sparse *Dd, rd_ss_opts *o, double **zetas)
+int rd_damping_opts(pz_ctx *c, const pz_case *cs, int r, int have_dd,
+                    const char *no_dd, rd_ss_opts *o, double **zetas)
 {
     const pz_ynode *n = pz_case_node(cs, "reduce.damping");
     char where[512];
@@ -233,12 +232,11 @@ static int rd_damping_opts(pz_ctx *c, const pz_case *cs, int r,
     pz_case_where(cs, "reduce.damping", where, sizeof where);
     if (n->kind == PZ_Y_SCALAR && n->str != NULL &&
         strcmp(n->str, "rayleigh") == 0) {
-        if (Dd == NULL)
+        if (!have_dd)
             return PZ_ERROR(c, PZ_ERR_INPUT, "%s: reduce.damping = rayleigh,"
-                            " but fe wrote no Dd.mtx (give fe its Rayleigh"
-                            " coefficients)", where);
+                            " but %s (give fe its Rayleigh coefficients)",
+                            where, no_dd);
         o->damping = RD_DAMP_MATRIX;
-        o->Dd = Dd;
         return PZ_OK;
     }
     if (n->kind == PZ_Y_SCALAR) {
@@ -597,15 +595,19 @@ int rd_stage_run(pz_ctx *c, const pz_case *cs, const char *outdir,
 
     /* ---- state space ---- */
     rd_ss_opts_init(&so);
-    st = rd_damping_opts(c, cs, md->r, Dd, &so, &zetas);
+    st = rd_damping_opts(c, cs, md->r, Dd != NULL, "fe wrote no Dd.mtx", &so,
+                         &zetas);
     if (st != PZ_OK) goto done;
+    if (so.damping == RD_DAMP_MATRIX) so.Dd = Dd;
     so.static_correction = sc;
     so.free = is_free;
     st = rd_ss_build(c, K, M, md, Bu, Ew, Cy, Cm, &so, &ss);
     if (st != PZ_OK) goto done;
     rd_ss_opts_init(&tso);
-    st = rd_damping_opts(c, cs, tm->r, Dd, &tso, &tzetas);
+    st = rd_damping_opts(c, cs, tm->r, Dd != NULL, "fe wrote no Dd.mtx",
+                         &tso, &tzetas);
     if (st != PZ_OK) goto done;
+    if (tso.damping == RD_DAMP_MATRIX) tso.Dd = Dd;
     tso.static_correction = 1;
     tso.free = is_free;
     st = rd_ss_build(c, K, M, tm, Bu, Ew, Cy, Cm, &tso, &ts);
