@@ -26,8 +26,8 @@
 
 #include "core/mem.h"
 #include "pzm.h"
+#include "rd_internal.h"
 
-#define PZM_RIGID_RTOL 1e-12
 #define PZM_SIGMA_FLOOR 1e-10
 #define PZM_SIGMA_AUTO 39.47841760435743
 #define PZM_COUNT_GAP 1e-6
@@ -431,31 +431,9 @@ int pzm_modes_compute(pz_ctx *c, pzm_model *m, const rd_modes_opts *o,
     md->nruns = nruns;
     keep = (int *)pz_malloc(c, (size_t)nf + 1, sizeof *keep);
     if (keep == NULL) { st = PZ_ERR_NOMEM; goto done; }
-    if (o->select == RD_SELECT_LIST) {
-        for (int k = 0; k < o->nlist; k++) keep[r++] = o->list[k] - 1;
-    } else {
-        r = (int)cnt;
-        if (o->select == RD_SELECT_COUNT && r > o->count)
-            PZ_WARN(c, "modes = %d: mode %d has %d degenerate partner(s) at"
-                    " %.9g Hz, kept too (%d modes)", o->count, o->count,
-                    r - o->count, sqrt(fabs(lam[o->count - 1])) / (2 * M_PI), r);
-        for (int k = 0; k < r; k++) keep[k] = k;
-    }
-    for (int k = 0; k < nf; k++) {
-        if (lam[k] < -PZM_RIGID_RTOL * rmax) {
-            st = PZ_ERROR(c, PZ_ERR_INPUT, "eigenvalue %d is %g < 0: K is not"
-                          " positive semi-definite", k + 1, lam[k]);
-            goto done;
-        }
-        if (fabs(lam[k]) <= PZM_RIGID_RTOL * rmax) md->nrigid++;
-    }
-    if (md->nrigid > 0 && !o->free) {
-        st = PZ_ERROR(c, PZ_ERR_INPUT, "the model has %d rigid-body mode(s)"
-                      " (|omega^2| <= %g) but is not declared free: add"
-                      " supports, or declare it free", md->nrigid,
-                      PZM_RIGID_RTOL * rmax);
-        goto done;
-    }
+    st = rd_modes_keep(c, o, lam, nf, cnt, rmax, keep, &r, &md->nrigid);
+    if (st < 0) goto done;
+    st = PZ_OK;
     /* the kept pairs: signed, checked */
     R->r = r;
     md->n = r;
@@ -483,7 +461,8 @@ int pzm_modes_compute(pz_ctx *c, pzm_model *m, const rd_modes_opts *o,
     PZM_CALL(c, st, MatCreateVecs(m->K, &ap, NULL));
     for (int k = 0; k < r; k++) {
         int j = keep[k];
-        double l = lam[j], nk, nm, nr, np, fl, den, amax, sg = 0.0, mine = 0.0;
+        double l = rd_modes_rigid_zero(lam[j], rmax), nk, nm, nr, np, fl,
+               den, amax, sg = 0.0, mine = 0.0;
         PetscInt imax, lo, hi;
         Vec phi;
         PZM_CALL(c, st, VecDuplicate(X[j], &R->phi[k]));
@@ -510,7 +489,7 @@ int pzm_modes_compute(pz_ctx *c, pzm_model *m, const rd_modes_opts *o,
         PZM_CALL(c, st, VecAXPY(w, -l, ap));
         PZM_CALL(c, st, VecNorm(w, NORM_2, &nr));
         PZM_CALL(c, st, VecNorm(phi, NORM_2, &np));
-        if (fabs(l) <= PZM_RIGID_RTOL * rmax)
+        if (l == 0.0)                       /* rigid: backward error */
             den = (knorm + fabs(l) * mnorm) * np;
         else
             den = nk + fabs(l) * nm;

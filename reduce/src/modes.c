@@ -262,6 +262,44 @@ static int rd_factor_shifted(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
     return st;
 }
 
+int rd_modes_keep(pz_ctx *c, const rd_modes_opts *o, const double *lam,
+                  int nf, long cnt, double rmax, int *keep, int *r,
+                  int *nrigid)
+{
+    int st = PZ_OK;
+    *r = 0;
+    *nrigid = 0;
+    if (o->select == RD_SELECT_LIST) {
+        for (int k = 0; k < o->nlist; k++) keep[(*r)++] = o->list[k] - 1;
+    } else {
+        *r = (int)cnt;                /* all below the count point         */
+        if (o->select == RD_SELECT_COUNT && *r > o->count)
+            st = PZ_WARN(c, "modes = %d: mode %d has %d degenerate partner(s)"
+                         " at %.9g Hz, kept too (%d modes)", o->count,
+                         o->count, *r - o->count,
+                         sqrt(fabs(lam[o->count - 1])) / (2 * M_PI), *r);
+        for (int k = 0; k < *r; k++) keep[k] = k;
+    }
+    /* rigid-body modes, and K that is not positive semi-definite */
+    for (int k = 0; k < nf; k++) {
+        if (lam[k] < -RD_RIGID_RTOL * rmax)
+            return PZ_ERROR(c, PZ_ERR_INPUT, "eigenvalue %d is %g < 0: K is"
+                            " not positive semi-definite", k + 1, lam[k]);
+        if (fabs(lam[k]) <= RD_RIGID_RTOL * rmax) (*nrigid)++;
+    }
+    if (*nrigid > 0 && !o->free)
+        return PZ_ERROR(c, PZ_ERR_INPUT, "the model has %d rigid-body mode(s)"
+                        " (|omega^2| <= %g) but is not declared free: add"
+                        " supports, or declare it free", *nrigid,
+                        RD_RIGID_RTOL * rmax);
+    return st;
+}
+
+double rd_modes_rigid_zero(double lambda, double rmax)
+{
+    return fabs(lambda) <= RD_RIGID_RTOL * rmax ? 0.0 : lambda;
+}
+
 int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
                      const rd_modes_opts *o, rd_modes **modes)
 {
@@ -505,34 +543,10 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
     /* Which of the found pairs are kept (indices into lam / Phi) */
     keep = (int *)pz_malloc(c, (size_t)nf, sizeof *keep);
     if (keep == NULL) { st = PZ_ERR_NOMEM; goto done; }
-    if (o->select == RD_SELECT_LIST) {
-        for (int k = 0; k < o->nlist; k++) keep[r++] = o->list[k] - 1;
-    } else {
-        r = (int)cnt;                 /* all below the count point         */
-        if (o->select == RD_SELECT_COUNT && r > o->count)
-            warned = PZ_WARN(c, "modes = %d: mode %d has %d degenerate partner(s) at"
-                    " %.9g Hz, kept too (%d modes)", o->count, o->count,
-                    r - o->count, sqrt(fabs(lam[o->count - 1])) / (2 * M_PI),
-                    r);
-        for (int k = 0; k < r; k++) keep[k] = k;
-    }
-
-    /* Rigid-body modes, and K that is not positive semi-definite */
-    for (int k = 0; k < nf; k++) {
-        if (lam[k] < -RD_RIGID_RTOL * rmax) {
-            st = PZ_ERROR(c, PZ_ERR_INPUT, "eigenvalue %d is %g < 0: K is not"
-                          " positive semi-definite", k + 1, lam[k]);
-            goto done;
-        }
-        if (fabs(lam[k]) <= RD_RIGID_RTOL * rmax) R->nrigid++;
-    }
-    if (R->nrigid > 0 && !o->free) {
-        st = PZ_ERROR(c, PZ_ERR_INPUT, "the model has %d rigid-body mode(s)"
-                      " (|omega^2| <= %g) but is not declared free: add"
-                      " supports, or declare it free", R->nrigid,
-                      RD_RIGID_RTOL * rmax);
-        goto done;
-    }
+    st = rd_modes_keep(c, o, lam, nf, cnt, rmax, keep, &r, &R->nrigid);
+    if (st < 0) goto done;
+    warned = st;
+    st = PZ_OK;
 
     /* The kept pairs, signed, checked */
     R->r = r;
@@ -571,7 +585,7 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         /* a rigid-body mode's eigenvalue is 0: what the solver returns is
          * rounding noise of either sign (about 1e-16 max K_jj/M_jj), and
          * its sign would decide whether the mode gets damping (ss.c) */
-        if (fabs(l) <= RD_RIGID_RTOL * rmax) l = 0.0;
+        l = rd_modes_rigid_zero(l, rmax);
         for (int i = 0; i < n; i++)
             if (fabs(src[i]) > amax) { amax = fabs(src[i]); imax = i; }
         sg = src[imax] < 0.0 ? -1.0 : 1.0;

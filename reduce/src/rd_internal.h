@@ -130,6 +130,22 @@ typedef struct rd_lanczos_in {
 int rd_lanczos_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
                    pz_mat **V, int *nconv, long *nops, double *t_solve);
 
+/* ---- modes.c --------------------------------------------------------- */
+
+/* Which of the nf pairs found (lam ascending, complete below the count
+ * point by the inertia count cnt) the selection of o keeps: keep[0..*r)
+ * (indices into lam), and *nrigid rigid-body modes (|lambda| <= 1e-12
+ * rmax, rmax = max K_jj/M_jj).  PZ_WARNING when a count cuts a degenerate
+ * pair (both kept); PZ_ERR_INPUT for a negative eigenvalue or rigid-body
+ * modes in a model not declared free.  Shared by rd_modes_compute and
+ * piezoshell-mpi. */
+int rd_modes_keep(pz_ctx *c, const rd_modes_opts *o, const double *lam,
+                  int nf, long cnt, double rmax, int *keep, int *r,
+                  int *nrigid);
+/* lambda, or exactly 0 for a rigid-body mode (|lambda| <= 1e-12 rmax: the
+ * solver's value there is rounding noise of either sign). */
+double rd_modes_rigid_zero(double lambda, double rmax);
+
 /* ---- stage.c --------------------------------------------------------- */
 
 /* The damping options of the case's reduce.damping for r modes: one ratio
