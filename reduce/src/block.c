@@ -215,6 +215,21 @@ static int rd_block_qr(pz_ctx *c, rd_block_ws *w, int m, const double *V,
     return PZ_OK;
 }
 
+/* V(:, 0:l) <- V(:, 0:m) S(:, 0:l) in place (n x m basis, S m x m, l <= m),
+ * RD_BLOCK_ROWS rows at a time through chunk (RD_BLOCK_ROWS x l) */
+static void rd_block_rotate(int n, int m, int l, double *V, const double *S,
+                            double *chunk)
+{
+    for (int r0 = 0; r0 < n; r0 += RD_BLOCK_ROWS) {
+        int nr = n - r0 < RD_BLOCK_ROWS ? n - r0 : RD_BLOCK_ROWS;
+        cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, nr, l, m, 1.0,
+                    V + r0, n, S, m, 0.0, chunk, nr);
+        for (int j = 0; j < l; j++)
+            memcpy(V + (size_t)r0 + (size_t)j * (size_t)n,
+                   chunk + (size_t)j * (size_t)nr, (size_t)nr * sizeof *chunk);
+    }
+}
+
 int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
                  pz_mat **Vout, int *nconv, long *nops, double *t_solve)
 {
@@ -396,15 +411,7 @@ int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
         nrestart++;
         l = nev + p;
         if (l > m - p) l = m - p;
-        for (int r0 = 0; r0 < n; r0 += RD_BLOCK_ROWS) {
-            int nr = n - r0 < RD_BLOCK_ROWS ? n - r0 : RD_BLOCK_ROWS;
-            cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, nr, l, m,
-                        1.0, V + r0, n, S, m, 0.0, chunk, nr);
-            for (int j = 0; j < l; j++)
-                memcpy(V + (size_t)r0 + (size_t)j * (size_t)n,
-                       chunk + (size_t)j * (size_t)nr,
-                       (size_t)nr * sizeof *chunk);
-        }
+        rd_block_rotate(n, m, l, V, S, chunk);
         memset(H, 0, (size_t)ld * (size_t)ld * sizeof *H);
         for (int q = 0; q < l; q++) {
             H[q + (size_t)q * (size_t)ld] = theta[q];
@@ -430,15 +437,7 @@ int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
     if (conv > 0) {
         int k = conv > nev ? nev : conv;
         double *dst = NULL, *tmp = NULL;
-        for (int r0 = 0; r0 < n; r0 += RD_BLOCK_ROWS) {
-            int nr = n - r0 < RD_BLOCK_ROWS ? n - r0 : RD_BLOCK_ROWS;
-            cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, nr, k, m,
-                        1.0, V + r0, n, S, m, 0.0, chunk, nr);
-            for (int j = 0; j < k; j++)
-                memcpy(V + (size_t)r0 + (size_t)j * (size_t)n,
-                       chunk + (size_t)j * (size_t)nr,
-                       (size_t)nr * sizeof *chunk);
-        }
+        rd_block_rotate(n, m, k, V, S, chunk);
         if (2 * k <= mmax) {
             dst = V + (size_t)k * (size_t)n;
         } else {
