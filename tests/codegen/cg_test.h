@@ -9,6 +9,33 @@
 #include "pz_test.h"
 #include "codegen/cg.h"
 
+/* What tests/codegen/cl_harness.c reports of a closed-loop run. */
+typedef struct cg_cl_result {
+    double tone[16], broad, umax;
+    int nt;
+    unsigned long status;
+} cg_cl_result;
+
+/* Parse the harness's report file (lines "tone f a", "broadband x",
+ * "umax x", "status hex"); asserts the file opens and has a tone. */
+static inline void cg_test_read_report(const char *path, cg_cl_result *res)
+{
+    char line[256];
+    FILE *p = fopen(path, "r");
+    assert_non_null(p);
+    memset(res, 0, sizeof *res);
+    while (fgets(line, sizeof line, p)) {
+        double f, a;
+        if (sscanf(line, "tone %lf %lf", &f, &a) == 2 && res->nt < 16)
+            res->tone[res->nt++] = a;
+        sscanf(line, "broadband %lf", &res->broad);
+        sscanf(line, "umax %lf", &res->umax);
+        sscanf(line, "status %lx", &res->status);
+    }
+    fclose(p);
+    assert_true(res->nt >= 1);
+}
+
 /* The hardware section of the funnel sketch in DESIGN.md. */
 static inline cg_hw cg_test_hw(void)
 {

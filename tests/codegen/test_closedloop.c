@@ -30,18 +30,12 @@ static const variant VARIANTS[] = {
 };
 enum { NVAR = sizeof VARIANTS / sizeof VARIANTS[0] };
 
-typedef struct result {
-    double tone[16], broad, umax;
-    int nt;
-    unsigned long status;
-} result;
+typedef cg_cl_result result;
 
 static void run_harness_args(const char *dir, const char *plant, int mode,
                              const char *extra, result *res)
 {
-    char cmd[4096], line[256];
-    FILE *p;
-    int nt = 0;
+    char cmd[4096];
     snprintf(cmd, sizeof cmd,
              "cd %s/ctrl && cc -std=c99 -O2 -I. -o harness %s ctrl.c "
              "ctrl_data.c -lm && ./harness %s %d %s > cl.txt", dir,
@@ -51,20 +45,7 @@ static void run_harness_args(const char *dir, const char *plant, int mode,
         fail();
     }
     snprintf(cmd, sizeof cmd, "%s/ctrl/cl.txt", dir);
-    p = fopen(cmd, "r");
-    assert_non_null(p);
-    memset(res, 0, sizeof *res);
-    while (fgets(line, sizeof line, p)) {
-        double f, a;
-        if (sscanf(line, "tone %lf %lf", &f, &a) == 2 && nt < 16)
-            res->tone[nt++] = a;
-        sscanf(line, "broadband %lf", &res->broad);
-        sscanf(line, "umax %lf", &res->umax);
-        sscanf(line, "status %lx", &res->status);
-    }
-    fclose(p);
-    res->nt = nt;
-    assert_true(nt >= 1);
+    cg_test_read_report(cmd, res);
 }
 
 static void run_harness(const char *dir, const char *plant, int mode,

@@ -92,11 +92,7 @@ static const variant VARIANTS[] = {
 };
 enum { NVAR = sizeof VARIANTS / sizeof VARIANTS[0] };
 
-typedef struct result {
-    double tone[16], broad, umax;
-    int nt;
-    unsigned long status;
-} result;
+typedef cg_cl_result result;
 
 static int run_cmd(const char *cmd)
 {
@@ -211,9 +207,7 @@ static int group_setup(void **state)
 static void run_harness(const char *dir, const char *plant, int mode,
                         result *res)
 {
-    char cmd[16000], line[256];
-    FILE *p;
-    int nt = 0;
+    char cmd[16000];
     snprintf(cmd, sizeof cmd,
              "cd '%s/ctrl' && { test -x harness || cc -std=c99 -O2 -I. -o "
              "harness '%s' ctrl.c ctrl_data.c -lm; } && ./harness '%s' %d "
@@ -224,20 +218,7 @@ static void run_harness(const char *dir, const char *plant, int mode,
         fail();
     }
     snprintf(cmd, sizeof cmd, "%s/ctrl/cl%d.txt", dir, mode);
-    p = fopen(cmd, "r");
-    assert_non_null(p);
-    memset(res, 0, sizeof *res);
-    while (fgets(line, sizeof line, p)) {
-        double f, a;
-        if (sscanf(line, "tone %lf %lf", &f, &a) == 2 && nt < 16)
-            res->tone[nt++] = a;
-        sscanf(line, "broadband %lf", &res->broad);
-        sscanf(line, "umax %lf", &res->umax);
-        sscanf(line, "status %lx", &res->status);
-    }
-    fclose(p);
-    res->nt = nt;
-    assert_true(nt >= 1);
+    cg_test_read_report(cmd, res);
 }
 
 /* Unit circle in the emitted integers: dir/ctrl/ctrl_model.txt, every
