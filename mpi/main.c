@@ -180,26 +180,6 @@ done:
     return st;
 }
 
-static int write_ss(pz_ctx *c, pz_stage_writer *w, const char *prefix,
-                    const rd_modes *md, const rd_ss *ss)
-{
-    const struct { const char *name; const pz_mat *A; } f[] = {
-        {"A", ss->A}, {"B", ss->B}, {"E", ss->E}, {"C", ss->C},
-        {"D", ss->D}, {"F", ss->F}, {"Cm", ss->Cm}};
-    char name[64];
-    pz_mat fq = {md->r, 1, md->freq_hz};
-    int st;
-    snprintf(name, sizeof name, "%sfreq_hz.mtx", prefix);
-    st = pz_stage_write_dense(c, w, name, &fq, "natural frequencies, Hz");
-    for (size_t k = 0; k < sizeof f / sizeof f[0] && st == PZ_OK; k++) {
-        snprintf(name, sizeof name, "%s%s.mtx", prefix, f[k].name);
-        st = pz_stage_write_dense(c, w, name, f[k].A, "piezoshell reduce, x "
-                                  "= [z; dz/dt] (1.5), modal, "
-                                  "mass-normalized");
-    }
-    return st;
-}
-
 /* {u1: "A1L [V]", ...} at data.<what> */
 static int names_map(pz_ctx *c, pz_ynode *man, const char *what,
                      const char *pfx, int n, const char *const *names,
@@ -443,11 +423,11 @@ static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
 
     /* ---- rank 0 writes ---- */
     if (pzm_rank != 0) goto done;
-    st = write_ss(c, w, "", md, ss);
+    st = rd_write_ss(c, w, "", md, ss);
     path = pz_stage_path(c, w, "truth");
     if (st == PZ_OK) st = path ? pz_mkdirs(c, path) : PZ_ERR_NOMEM;
     PZ_FREE(c, &path);
-    if (st == PZ_OK) st = write_ss(c, w, "truth/", tm, ts);
+    if (st == PZ_OK) st = rd_write_ss(c, w, "truth/", tm, ts);
     if (st == PZ_OK) st = make_names(c, m.cm, &sn);
     if (st == PZ_OK)
         st = rd_participation_yaml(c, md, ro.npm, m.np ? dsrc->Bp : NULL,

@@ -18,6 +18,7 @@
 #include "core/dense.h"
 #include "core/mm.h"
 #include "core/case.h"
+#include "core/stage.h"
 #include "reduce/ss.h"
 
 #ifdef __cplusplus
@@ -156,6 +157,10 @@ double rd_modes_rigid_zero(double lambda, double rmax);
  * else NULL.  PZ_ERR_INPUT naming the case file and line, PZ_ERR_NOMEM. */
 int rd_damping_opts(pz_ctx *c, const pz_case *cs, int r, int have_dd,
                     const char *no_dd, rd_ss_opts *o, double **zetas);
+/* Write the state-space files of ss and freq_hz of md under prefix ("" or
+ * "truth/") of the stage folder being written. */
+int rd_write_ss(pz_ctx *c, pz_stage_writer *w, const char *prefix,
+                const rd_modes *md, const rd_ss *ss);
 
 /* ---- block.c --------------------------------------------------------- */
 

@@ -197,10 +197,8 @@ static int rd_read_sparse(pz_ctx *c, const pz_stage_in *in, const char *name,
     return st;
 }
 
-/* Write the state-space files of ss (and freq_hz) under prefix ("" or
- * "truth/"). */
-static int rd_write_ss(pz_ctx *c, pz_stage_writer *w, const char *prefix,
-                       const rd_modes *md, const rd_ss *ss)
+int rd_write_ss(pz_ctx *c, pz_stage_writer *w, const char *prefix,
+                const rd_modes *md, const rd_ss *ss)
 {
     const struct { const char *name; const pz_mat *A; } f[] = {
         {"A", ss->A}, {"B", ss->B}, {"E", ss->E}, {"C", ss->C},
