@@ -28,8 +28,6 @@
 #include "pzm.h"
 #include "rd_internal.h"
 
-#define PZM_SIGMA_FLOOR 1e-10
-#define PZM_SIGMA_AUTO 39.47841760435743
 #define PZM_COUNT_GAP 1e-6
 #define PZM_FLOOR_FACTOR 16.0
 #define PZM_EPS_TOL 1e-10
@@ -352,37 +350,18 @@ int pzm_modes_compute(pz_ctx *c, pzm_model *m, const rd_modes_opts *o,
         }
     }
     if (o->select == RD_SELECT_BAND) lam_b = pow(2.0 * M_PI * o->fmax_hz, 2.0);
-    sigma = o->sigma;
-    if (sigma == 0.0) {
-        sigma = -PZM_SIGMA_AUTO;
-        if (o->select == RD_SELECT_BAND && 0.01 * lam_b < PZM_SIGMA_AUTO)
-            sigma = -0.01 * lam_b;
-        if (-sigma < PZM_SIGMA_FLOOR * rmax) sigma = -PZM_SIGMA_FLOOR * rmax;
-    }
+    sigma = rd_modes_shift(o, rmax, lam_b);
     md->sigma = sigma;
-    if (o->select == RD_SELECT_COUNT) want = o->count;
-    else if (o->select == RD_SELECT_LIST) want = o->list[o->nlist - 1];
-    else {
+    if (o->select == RD_SELECT_BAND) {
         t = now();
         st = pzm_count_below(c, m, lam_b, &nb);
         R->t_inertia += now() - t;
         if (st != PZ_OK) goto done;
-        if (nb == 0) {
-            st = PZ_ERROR(c, PZ_ERR_INPUT, "the band f < %g Hz holds no mode"
-                          " (inertia count 0): raise fmax", o->fmax_hz);
-            goto done;
-        }
-        want = nb > n ? n : (int)nb;
         count_shift = lam_b;
         cnt = nb;
     }
-    if (want > n - 1) {
-        st = PZ_ERROR(c, PZ_ERR_INPUT, "%s %d modes, but the model has %d DOFs"
-                      " (the Lanczos solver gives at most %d)",
-                      o->select == RD_SELECT_BAND ? "the band holds" : "asks for",
-                      o->select == RD_SELECT_BAND ? (int)nb : want, n, n - 1);
-        goto done;
-    }
+    st = rd_modes_want(c, o, n, nb, &want);
+    if (st != PZ_OK) goto done;
     need = want;
     for (;;) {
         int nconv = 0, below = 0;

@@ -262,6 +262,39 @@ static int rd_factor_shifted(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
     return st;
 }
 
+double rd_modes_shift(const rd_modes_opts *o, double rmax, double lam_b)
+{
+    double sigma = o->sigma;
+    if (sigma == 0.0) {
+        sigma = -RD_SIGMA_AUTO;
+        if (o->select == RD_SELECT_BAND && 0.01 * lam_b < RD_SIGMA_AUTO)
+            sigma = -0.01 * lam_b;
+        if (-sigma < RD_SIGMA_FLOOR * rmax) sigma = -RD_SIGMA_FLOOR * rmax;
+    }
+    return sigma;
+}
+
+int rd_modes_want(pz_ctx *c, const rd_modes_opts *o, int n, long nb,
+                  int *want)
+{
+    if (o->select == RD_SELECT_COUNT) *want = o->count;
+    else if (o->select == RD_SELECT_LIST) *want = o->list[o->nlist - 1];
+    else {
+        if (nb == 0)
+            return PZ_ERROR(c, PZ_ERR_INPUT, "the band f < %g Hz holds no mode"
+                            " (inertia count 0): raise fmax", o->fmax_hz);
+        *want = nb > n ? n : (int)nb;
+    }
+    if (*want > n - 1)
+        return PZ_ERROR(c, PZ_ERR_INPUT, "%s %d modes, but the model has %d"
+                        " DOFs (the Lanczos solver gives at most %d)",
+                        o->select == RD_SELECT_BAND ? "the band holds"
+                                                    : "asks for",
+                        o->select == RD_SELECT_BAND ? (int)nb : *want, n,
+                        n - 1);
+    return PZ_OK;
+}
+
 int rd_modes_keep(pz_ctx *c, const rd_modes_opts *o, const double *lam,
                   int nf, long cnt, double rmax, int *keep, int *r,
                   int *nrigid)
@@ -349,41 +382,20 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         goto done;
     }
 
-    /* The shift */
+    /* The shift, and how many modes */
     if (o->select == RD_SELECT_BAND) lam_b = pow(2.0 * M_PI * o->fmax_hz, 2.0);
-    sigma = o->sigma;
-    if (sigma == 0.0) {
-        sigma = -RD_SIGMA_AUTO;
-        if (o->select == RD_SELECT_BAND && 0.01 * lam_b < RD_SIGMA_AUTO)
-            sigma = -0.01 * lam_b;
-        if (-sigma < RD_SIGMA_FLOOR * rmax) sigma = -RD_SIGMA_FLOOR * rmax;
-    }
+    sigma = rd_modes_shift(o, rmax, lam_b);
     R->sigma = sigma;
-
-    /* How many modes */
-    if (o->select == RD_SELECT_COUNT) want = o->count;
-    else if (o->select == RD_SELECT_LIST) want = o->list[o->nlist - 1];
-    else {
+    if (o->select == RD_SELECT_BAND) {
         t = rd_now();
         st = rd_modes_count_below(c, K, M, lam_b, &nb);
         R->t_inertia += rd_now() - t;
         if (st != PZ_OK) goto done;
-        if (nb == 0) {
-            st = PZ_ERROR(c, PZ_ERR_INPUT, "the band f < %g Hz holds no mode"
-                          " (inertia count 0): raise fmax", o->fmax_hz);
-            goto done;
-        }
-        want = nb > n ? n : (int)nb;
         count_shift = lam_b;
         cnt = nb;
     }
-    if (want > n - 1) {
-        st = PZ_ERROR(c, PZ_ERR_INPUT, "%s %d modes, but the model has %d DOFs"
-                      " (the Lanczos solver gives at most %d)",
-                      o->select == RD_SELECT_BAND ? "the band holds" : "asks for",
-                      o->select == RD_SELECT_BAND ? (int)nb : want, n, n - 1);
-        goto done;
-    }
+    st = rd_modes_want(c, o, n, nb, &want);
+    if (st != PZ_OK) goto done;
 
     lrun = (double *)pz_malloc(c, (size_t)n, sizeof *lrun);
     lam = (double *)pz_malloc(c, (size_t)n, sizeof *lam);

@@ -133,6 +133,16 @@ int rd_lanczos_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
 
 /* ---- modes.c --------------------------------------------------------- */
 
+/* The shift of rd_modes_compute: o->sigma, or automatic (see modes.h),
+ * from rmax = max K_jj/M_jj and the band edge lam_b (rad^2/s^2; for a
+ * band selection). */
+double rd_modes_shift(const rd_modes_opts *o, double rmax, double lam_b);
+/* How many of the lowest modes the selection needs (*want), with nb the
+ * inertia count below the band edge for a band (else unused):
+ * PZ_ERR_INPUT for an empty band or more modes than an n-DOF model
+ * gives. */
+int rd_modes_want(pz_ctx *c, const rd_modes_opts *o, int n, long nb,
+                  int *want);
 /* Which of the nf pairs found (lam ascending, complete below the count
  * point by the inertia count cnt) the selection of o keeps: keep[0..*r)
  * (indices into lam), and *nrigid rigid-body modes (|lambda| <= 1e-12
