@@ -93,7 +93,7 @@ static int partition(pz_ctx *c, pzm_model *m, const int *shell, int ns,
     /* node -> shell elements (indices into shell[]) */
     nptr = (int *)pz_calloc(c, (size_t)mesh->nnode + 1, sizeof(int));
     sid = (int *)pz_malloc(c, (size_t)mesh->nelem + 1, sizeof(int));
-    if (nptr == NULL || sid == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    if (nptr == NULL || sid == NULL) { st = PZ_ERR_NOMEM; goto agree; }
     for (k = 0; k < ns; k++) {
         int e = shell[k], a;
         sid[e] = k;
@@ -106,11 +106,11 @@ static int partition(pz_ctx *c, pzm_model *m, const int *shell, int ns,
     cnt = (int *)pz_calloc(c, (size_t)ns + 1, sizeof(int));
     if (nel == NULL || mark == NULL || cnt == NULL) {
         st = PZ_ERR_NOMEM;
-        goto done;
+        goto agree;
     }
     {
         int *fill = (int *)pz_malloc(c, (size_t)mesh->nnode + 1, sizeof(int));
-        if (fill == NULL) { st = PZ_ERR_NOMEM; goto done; }
+        if (fill == NULL) { st = PZ_ERR_NOMEM; goto agree; }
         memcpy(fill, nptr, (size_t)mesh->nnode * sizeof(int));
         for (k = 0; k < ns; k++) {
             int e = shell[k], a;
@@ -122,12 +122,12 @@ static int partition(pz_ctx *c, pzm_model *m, const int *shell, int ns,
     for (k = 0; k < ns; k++) mark[k] = -1;
     /* dual graph rows of the local elements: neighbours sharing >= 2
      * nodes (an edge) */
-    PZM_CALL(c, st, PetscMalloc1(nloc + 1, &ia));
-    {
+    PZM_TRY(c, st, PetscMalloc1(nloc + 1, &ia));
+    if (st == PZ_OK) {
         int cap = 8 * nloc + 8, used = 0;
-        PZM_CALL(c, st, PetscMalloc1(cap, &ja));
-        ia[0] = 0;
-        for (k = e0; k < e1; k++) {
+        PZM_TRY(c, st, PetscMalloc1(cap, &ja));
+        if (st == PZ_OK) ia[0] = 0;
+        for (k = e0; st == PZ_OK && k < e1; k++) {
             int e = shell[k], a, q;
             int list[64], nl = 0;
             for (a = mesh->eptr[e]; a < mesh->eptr[e + 1]; a++) {
@@ -143,11 +143,12 @@ static int partition(pz_ctx *c, pzm_model *m, const int *shell, int ns,
                 }
             }
             if (used + nl > cap) {
-                PetscInt *nj;
+                PetscInt *nj = NULL;
                 cap = 2 * (used + nl);
-                PZM_CALL(c, st, PetscMalloc1(cap, &nj));
+                PZM_TRY(c, st, PetscMalloc1(cap, &nj));
+                if (st != PZ_OK) break;
                 memcpy(nj, ja, (size_t)used * sizeof(PetscInt));
-                PZM_CALL(c, st, PetscFree(ja));
+                PZM_TRY(c, st, PetscFree(ja));
                 ja = nj;
             }
             /* sorted, as MPIAdj wants */
@@ -160,6 +161,11 @@ static int partition(pz_ctx *c, pzm_model *m, const int *shell, int ns,
             ia[k - e0 + 1] = used;
         }
     }
+agree:
+    /* the local graph is made: every rank's status before the collective
+     * partitioning */
+    st = pzm_agree(c, st);
+    if (st < 0) goto done;
     PZM_CALL(c, st, MatCreateMPIAdj(PETSC_COMM_WORLD, nloc, ns, ia, ja, NULL,
                                     &adj));
     ia = NULL;                       /* owned by adj now */
@@ -211,18 +217,21 @@ static int make_vecs(pz_ctx *c, pzm_model *m, const pz_sparse *A, int cols,
     *out = NULL;
     if (k == 0) return PZ_OK;
     v = (Vec *)pz_calloc(c, (size_t)k, sizeof(Vec));
-    if (v == NULL) return PZ_ERR_NOMEM;
+    st = pzm_agree(c, v ? PZ_OK : PZ_ERR_NOMEM);
+    if (st < 0) return st;
     for (j = 0; j < k; j++) {
         PZM_CALL(c, st, MatCreateVecs(m->K, &v[j], NULL));
         PZM_CALL(c, st, VecSet(v[j], 0.0));
     }
-    for (j = 0; j < A->n; j++)
-        for (q = A->p[j]; q < A->p[j + 1]; q++) {
+    for (j = 0; st == PZ_OK && j < A->n; j++)
+        for (q = A->p[j]; st == PZ_OK && q < A->p[j + 1]; q++) {
             int dof = cols ? (int)A->i[q] : j, which = cols ? j : (int)A->i[q];
             PetscInt gi = m->perm[dof];
             if (gi < m->rstart || gi >= m->rend) continue;
-            PZM_CALL(c, st, VecSetValue(v[which], gi, A->x[q], INSERT_VALUES));
+            PZM_TRY(c, st, VecSetValue(v[which], gi, A->x[q], INSERT_VALUES));
         }
+    st = pzm_agree(c, st);              /* before the collective assembly */
+    if (st < 0) goto done;
     for (j = 0; j < k; j++) {
         PZM_CALL(c, st, VecAssemblyBegin(v[j]));
         PZM_CALL(c, st, VecAssemblyEnd(v[j]));
@@ -292,7 +301,8 @@ static int add_sym(pz_ctx *c, pzm_model *m, Mat B, const pz_sparse *A,
             gi = m->perm[di];
             /* (gi, gj) */
             if (!only_own || (gi >= m->rstart && gi < m->rend))
-                PZM_CALL(c, st, MatSetValue(B, gi, gj, A->x[q], ADD_VALUES));
+                PZM_TRY(c, st, MatSetValue(B, gi, gj, A->x[q], ADD_VALUES));
+            if (st != PZ_OK) goto done;
             /* mirrored (gj, gi) */
             if (A->i[q] != j) {
                 rows[nr] = gi;
@@ -301,8 +311,9 @@ static int add_sym(pz_ctx *c, pzm_model *m, Mat B, const pz_sparse *A,
             nrow++;
         }
         if (nr > 0 && (!only_own || (gj >= m->rstart && gj < m->rend)))
-            PZM_CALL(c, st, MatSetValues(B, 1, &gj, nr, rows, vals,
-                                         ADD_VALUES));
+            PZM_TRY(c, st, MatSetValues(B, 1, &gj, nr, rows, vals,
+                                        ADD_VALUES));
+        if (st != PZ_OK) goto done;
         (void)nrow;
     }
 done:

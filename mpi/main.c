@@ -330,6 +330,7 @@ static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
         snprintf(dir, sizeof dir, "%s", pz_stage_dir(w));
     }
     MPI_Bcast(dir, (int)sizeof dir, MPI_CHAR, 0, PETSC_COMM_WORLD);
+    snprintf(pzm_tmpdir, sizeof pzm_tmpdir, "%s", dir);
     st = pzm_agree(c, read_ropts(c, cs, &ro));
     if (st < 0) goto done;
     st = pzm_model_build(c, cs, dir, &m);
@@ -523,6 +524,7 @@ static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     if (st == PZ_OK) st = pz_ymap_set_real(c, man, "data.backend.time_s.total", now() - t_all);
 done:
     st = pzm_agree(c, st);
+    pzm_tmpdir[0] = '\0';
     pz_free(c, text);
     pz_free(c, path);
     pz_free(c, cols);

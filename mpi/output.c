@@ -31,13 +31,14 @@ static int ghost_values(pz_ctx *c, pzm_model *m, const pzm_modes *p,
 
     *X = NULL;
     st = pz_mat_new(c, nd > 0 ? nd : 1, ncols, X);
+    /* this rank's objects, then the status of all before the scatter */
+    PZM_TRY(c, st, PetscMalloc1(nd + 1, &idx));
+    for (int j = 0; st == PZ_OK && j < nd; j++) idx[j] = m->perm[dofs[j]];
+    PZM_TRY(c, st, ISCreateGeneral(PETSC_COMM_SELF, nd, idx,
+                                   PETSC_COPY_VALUES, &from));
+    PZM_TRY(c, st, VecCreateSeq(PETSC_COMM_SELF, nd, &loc));
     st = pzm_agree(c, st);
-    if (st < 0) return st;
-    PZM_CALL(c, st, PetscMalloc1(nd + 1, &idx));
-    for (int j = 0; j < nd; j++) idx[j] = m->perm[dofs[j]];
-    PZM_CALL(c, st, ISCreateGeneral(PETSC_COMM_SELF, nd, idx,
-                                    PETSC_COPY_VALUES, &from));
-    PZM_CALL(c, st, VecCreateSeq(PETSC_COMM_SELF, nd, &loc));
+    if (st < 0) goto done;
     PZM_CALL(c, st, VecScatterCreate(p->phi[0], from, loc, NULL, &sc));
     for (int k = 0; k < ncols; k++) {
         PZM_CALL(c, st, VecScatterBegin(sc, p->phi[cols[k]], loc,

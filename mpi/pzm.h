@@ -32,19 +32,44 @@
 /* ---- comm.c ----------------------------------------------------------- */
 
 /* The status every rank agrees on: the lowest (worst) of the ranks'; the
- * message of the lowest rank that failed is copied to every rank. */
+ * message of the lowest rank that failed is copied to every rank, with
+ * " (rank R of N)" appended when not every rank failed.  Collective: every
+ * rank-local failure (a file of its own, an allocation, a PETSc call that
+ * is not collective) goes through it before the next collective call. */
 int pzm_agree(pz_ctx *c, int st);
 /* Record a PETSc error code (nonzero) as PZ_ERR_NUMERIC naming the call. */
 int pzm_petsc_error(pz_ctx *c, PetscErrorCode ierr, const char *call,
-                    int line);
+                    const char *file, int line);
+/* A PETSc error inside a sequence of collective calls: the other ranks may
+ * be waiting in the next one, so no status can be agreed on.  Prints the
+ * error with the rank on stderr, removes the stage's tmp folder
+ * (pzm_tmpdir, best effort; the final folder is never touched) and ends
+ * the job with MPI_Abort (exit 1).  Never returns. */
+void pzm_petsc_fatal(pz_ctx *c, PetscErrorCode ierr, const char *call,
+                     const char *file, int line);
+/* A collective PETSc call: an error aborts the job (pzm_petsc_fatal). */
 #define PZM_CALL(c, st, call)                                             \
     do {                                                                  \
         PetscErrorCode ierr_ = (call);                                    \
-        if (ierr_) { (st) = pzm_petsc_error((c), ierr_, #call, __LINE__); \
-                     goto done; }                                         \
+        if (ierr_) { pzm_petsc_fatal((c), ierr_, #call, __FILE__,         \
+                                     __LINE__);                           \
+                     (st) = PZ_ERR_NUMERIC; goto done; }                  \
+    } while (0)
+/* A rank-local PETSc call (allocation, a sequential object, setting
+ * values), made only while st is PZ_OK: an error becomes st, which the
+ * caller agrees on (pzm_agree) before its next collective call. */
+#define PZM_TRY(c, st, call)                                              \
+    do {                                                                  \
+        if ((st) == PZ_OK) {                                              \
+            PetscErrorCode ierr_ = (call);                                \
+            if (ierr_) (st) = pzm_petsc_error((c), ierr_, #call,          \
+                                              __FILE__, __LINE__);        \
+        }                                                                 \
     } while (0)
 
 extern int pzm_rank, pzm_size;
+/* The stage's tmp folder once the run has started ("" before). */
+extern char pzm_tmpdir[4096];
 
 /* ---- assemble.c ------------------------------------------------------- */
 

@@ -16,6 +16,7 @@
  *     max |Phi' M Phi - I|; signs: largest entry positive.
  * Failure modes: those of rd_modes_compute (same words).
  */
+#include <errno.h>
 #include <float.h>
 #include <math.h>
 #include <stdio.h>
@@ -50,7 +51,8 @@ static int vecs_new(pz_ctx *c, pzm_model *m, int k, Vec **v)
 {
     int st = PZ_OK;
     *v = (Vec *)pz_calloc(c, (size_t)(k > 0 ? k : 1), sizeof(Vec));
-    if (*v == NULL) return PZ_ERR_NOMEM;
+    st = pzm_agree(c, *v ? PZ_OK : PZ_ERR_NOMEM);
+    if (st < 0) return st;
     for (int j = 0; j < k; j++) PZM_CALL(c, st, MatCreateVecs(m->K, &(*v)[j], NULL));
 done:
     return st;
@@ -81,6 +83,7 @@ static int chol_ksp(pz_ctx *c, Mat A, int inertia, KSP *ksp, Mat *F)
         if (why != PC_NOERROR)
             st = PZ_ERROR(c, PZ_ERR_NUMERIC, "MUMPS factorization failed "
                           "(PCFailedReason %d)", (int)why);
+        st = pzm_agree(c, st);         /* the reason is this rank's */
     }
 done:
     return st;
@@ -137,7 +140,8 @@ static int rayleigh_ritz(pz_ctx *c, pzm_model *m, Vec *X, int k, double *lam)
     A = (double *)pz_malloc(c, (size_t)k * (size_t)k, sizeof(double));
     B = (double *)pz_malloc(c, (size_t)k * (size_t)k, sizeof(double));
     y = (double *)pz_malloc(c, (size_t)k, sizeof(double));
-    if (A == NULL || B == NULL || y == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    st = pzm_agree(c, A && B && y ? PZ_OK : PZ_ERR_NOMEM);
+    if (st < 0) goto done;
     st = vecs_new(c, m, k, &T);
     if (st == PZ_OK) st = vecs_new(c, m, k, &Y);
     if (st != PZ_OK) goto done;
@@ -155,11 +159,11 @@ static int rayleigh_ritz(pz_ctx *c, pzm_model *m, Vec *X, int k, double *lam)
             B[i + j * k] = B[j + i * k] = b;
         }
     info = LAPACKE_dsygvd(LAPACK_COL_MAJOR, 1, 'V', 'L', k, A, k, B, k, lam);
-    if (info != 0) {
+    if (info != 0)
         st = PZ_ERROR(c, PZ_ERR_NUMERIC, "Rayleigh-Ritz: dsygvd failed "
                       "(info %d): the vectors found are dependent in M", info);
-        goto done;
-    }
+    st = pzm_agree(c, st);           /* every rank's own dsygvd */
+    if (st < 0) goto done;
     for (int j = 0; j < k; j++) {
         PZM_CALL(c, st, VecSet(Y[j], 0.0));
         PZM_CALL(c, st, VecMAXPY(Y[j], k, A + (size_t)j * (size_t)k, X));
@@ -285,7 +289,7 @@ void pzm_modes_free(pz_ctx *c, pzm_modes **p)
 static int project(pz_ctx *c, Vec *phi, int r, Vec *v, int k, int rows,
                    pz_mat **P)
 {
-    int st = pz_mat_new(c, rows ? k : r, rows ? r : k, P);
+    int st = pzm_agree(c, pz_mat_new(c, rows ? k : r, rows ? r : k, P));
     if (st != PZ_OK) return st;
     for (int i = 0; i < r; i++)
         for (int j = 0; j < k; j++) {
@@ -315,8 +319,13 @@ int pzm_modes_compute(pz_ctx *c, pzm_model *m, const rd_modes_opts *o,
     *out = NULL;
     R = (pzm_modes *)pz_calloc(c, 1, sizeof *R);
     md = (rd_modes *)pz_calloc(c, 1, sizeof *md);
-    if (R == NULL || md == NULL) { st = PZ_ERR_NOMEM; goto done; }
-    R->md = md;
+    if (R == NULL || md == NULL) {
+        pz_free(c, md);
+        md = NULL;
+        st = PZ_ERR_NOMEM;
+    } else R->md = md;
+    st = pzm_agree(c, st);
+    if (st < 0) goto done;
     /* diagonal quotients: bounds and scale */
     {
         PetscInt loc;
@@ -367,7 +376,8 @@ int pzm_modes_compute(pz_ctx *c, pzm_model *m, const rd_modes_opts *o,
         int nconv = 0, below = 0;
         if (need > n - 1) need = n - 1;
         lam = (double *)pz_realloc(c, lam, (size_t)need + 1, sizeof(double));
-        if (lam == NULL) { st = PZ_ERR_NOMEM; goto done; }
+        st = pzm_agree(c, lam ? PZ_OK : PZ_ERR_NOMEM);
+        if (st < 0) goto done;
         vecs_free(&X, nf, c);
         st = eps_run(c, m, sigma, need, &X, lam, &nconv, &R->t_solve);
         nruns++;
@@ -409,8 +419,9 @@ int pzm_modes_compute(pz_ctx *c, pzm_model *m, const rd_modes_opts *o,
     md->count_below = cnt;
     md->nruns = nruns;
     keep = (int *)pz_malloc(c, (size_t)nf + 1, sizeof *keep);
-    if (keep == NULL) { st = PZ_ERR_NOMEM; goto done; }
-    st = rd_modes_keep(c, o, lam, nf, cnt, rmax, keep, &r, &md->nrigid);
+    st = keep ? rd_modes_keep(c, o, lam, nf, cnt, rmax, keep, &r, &md->nrigid)
+              : PZ_ERR_NOMEM;
+    st = pzm_agree(c, st < 0 ? st : PZ_OK);
     if (st < 0) goto done;
     st = PZ_OK;
     /* the kept pairs: signed, checked */
@@ -424,12 +435,11 @@ int pzm_modes_compute(pz_ctx *c, pzm_model *m, const rd_modes_opts *o,
     md->resid_floor = (double *)pz_malloc(c, (size_t)r + 1, sizeof(double));
     R->phi = (Vec *)pz_calloc(c, (size_t)r + 1, sizeof(Vec));
     if (!md->number || !md->lambda || !md->freq_hz || !md->resid ||
-        !md->resid_floor || !R->phi) {
+        !md->resid_floor || !R->phi)
         st = PZ_ERR_NOMEM;
-        goto done;
-    }
-    st = pz_mat_eye(c, r, &md->Phi);
-    if (st != PZ_OK) goto done;
+    if (st == PZ_OK) st = pz_mat_eye(c, r, &md->Phi);
+    st = pzm_agree(c, st);
+    if (st < 0) goto done;
     st = mat_abs(c, m->K, &Kabs);
     if (st == PZ_OK) st = mat_abs(c, m->M, &Mabs);
     if (st != PZ_OK) goto done;
@@ -505,7 +515,8 @@ int pzm_modes_compute(pz_ctx *c, pzm_model *m, const rd_modes_opts *o,
     if (st == PZ_OK) st = project(c, R->phi, r, m->Cp, m->np, 1, &R->Cp);
     if (st == PZ_OK) st = pz_mat_new(c, r, r, &R->PKP);
     if (st == PZ_OK) st = pz_mat_new(c, r, r, &R->PMP);
-    if (st != PZ_OK) goto done;
+    st = pzm_agree(c, st);
+    if (st < 0) goto done;
     for (int j = 0; j < r; j++) {
         PZM_CALL(c, st, MatMult(m->K, R->phi[j], w));
         PZM_CALL(c, st, VecMDot(w, r, R->phi, &PZ_AT(R->PKP, 0, j)));
@@ -556,6 +567,7 @@ int pzm_static(pz_ctx *c, pzm_model *m, double s, pz_mat **D0, pz_mat **F0)
     *D0 = *F0 = NULL;
     st = pz_mat_new(c, m->ny, m->nu, D0);
     if (st == PZ_OK) st = pz_mat_new(c, m->ny, m->nw, F0);
+    st = pzm_agree(c, st);
     if (st == PZ_OK) st = shifted(c, m, s, &A);
     if (st == PZ_OK) st = chol_ksp(c, A, 0, &ksp, &F);
     if (st != PZ_OK) goto done;
@@ -594,8 +606,18 @@ int pzm_write_shapes(pz_ctx *c, pzm_model *m, const pzm_modes *p,
     VecScatter sc = NULL;
     PetscViewer v = NULL;
     PetscInt *idx = NULL, nloc = m->rend - m->rstart;
+    /* rank 0 writes the file (PETSc's binary viewer): whether it can is
+     * agreed on first, as PETSc's open would fail on rank 0 alone */
+    if (pzm_rank == 0) {
+        FILE *f = fopen(path, "wb");
+        if (f == NULL || fclose(f) != 0)
+            st = PZ_ERROR(c, PZ_ERR_IO, "%s: cannot write: %s", path,
+                          strerror(errno));
+    }
+    PZM_TRY(c, st, PetscMalloc1(nloc + 1, &idx));
+    st = pzm_agree(c, st);
+    if (st < 0) goto done;
     PZM_CALL(c, st, VecCreateMPI(PETSC_COMM_WORLD, PETSC_DECIDE, m->n, &nat));
-    PZM_CALL(c, st, PetscMalloc1(nloc + 1, &idx));
     for (PetscInt i = 0; i < nloc; i++) idx[i] = m->iperm[m->rstart + i];
     PZM_CALL(c, st, ISCreateStride(PETSC_COMM_WORLD, nloc, m->rstart, 1, &from));
     PZM_CALL(c, st, ISCreateGeneral(PETSC_COMM_WORLD, nloc, idx,

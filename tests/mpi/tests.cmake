@@ -6,10 +6,11 @@
 # the same test.  Label: mpi (the funnel one also long).
 set(PZ_UNITS_mpi)
 if(PZ_MPI_BUILT AND TARGET piezoshell AND NOT PIEZOSHELL_SANITIZE)
-  set(PZ_UNITS_mpi reduce funnel)
+  set(PZ_UNITS_mpi reduce funnel errors)
   set(PZ_LIBS_mpi pz_core LAPACKE::LAPACKE m)
   set(PZ_EXTRA_mpi_reduce mpi/mpi_compare.c)
   set(PZ_EXTRA_mpi_funnel mpi/mpi_compare.c)
+  set(PZ_EXTRA_mpi_errors mpi/mpi_compare.c)
   set(PZ_LABELS_mpi_funnel long)
 elseif(PIEZOSHELL_SANITIZE)
   message(STATUS "piezoshell-mpi tests: not registered in the sanitizer build")
