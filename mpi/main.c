@@ -31,6 +31,10 @@
 #include "pzm.h"
 #include "rd_internal.h"
 
+/* mode_<k>.png for the first PZM_PICTURES modes, with or without --shapes:
+ * reduce/src/stage.c's RD_PICTURES */
+enum { PZM_PICTURES = 6 };
+
 static int opt_shapes = 0;
 static int run_started = 0;
 
@@ -312,7 +316,7 @@ static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
     pz_mat *D0 = NULL, *F0 = NULL, *D1 = NULL, *F1 = NULL, *dm = NULL;
     pz_mat *Ep = NULL;
     double *Earea = NULL;
-    int npe;
+    int npe, npng = 0;
     pz_ynode *part = NULL, *man;
     char *text = NULL, *path = NULL;
     char dir[4096] = "";
@@ -422,6 +426,11 @@ static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
         if (st < 0) goto done;
     }
 
+    /* the pictures of the first modes (the shapes gathered to rank 0) */
+    st = pzm_write_pictures(c, &m, dsrc, cols, md->r, md->freq_hz, md->number,
+                            PZM_PICTURES, dir, &npng);
+    if (st < 0) goto done;
+
     /* ---- rank 0 writes ---- */
     if (pzm_rank != 0) goto done;
     st = rd_write_ss(c, w, "", md, ss);
@@ -498,12 +507,25 @@ static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
         st = pz_ymap_set_str(c, man, "data.mode_view.pvtu", "modes.pvtu");
         if (st == PZ_OK) st = pz_ymap_set_str(c, man, "data.mode_view.pvd", "modes.pvd");
         if (st == PZ_OK) st = pz_ymap_set_int(c, man, "data.mode_view.pieces", pzm_size);
-        if (st == PZ_OK) st = pz_ymap_set_str(c, man, "data.mode_view.pictures_skipped",
-                                              "piezoshell-mpi draws no pictures");
     } else if (st == PZ_OK) {
-        st = pz_ymap_set_str(c, man, "data.mode_view.skipped",
+        st = pz_ymap_set_str(c, man, "data.mode_view.pvtu_skipped",
                              "not asked for (--shapes writes modes.pvtu,"
                              " modes.pvd and Phi_m.petsc)");
+    }
+    /* the pictures as reduce lists them */
+    if (st == PZ_OK) {
+        pz_ynode *seq = pz_ynode_new_seq(c);
+        st = seq ? pz_ymap_set_at(c, man, "data.mode_view.pictures", seq)
+                 : PZ_ERR_NOMEM;
+        for (int i = 0; i < npng && st == PZ_OK; i++) {
+            char name[64];
+            snprintf(name, sizeof name, "mode_%d.png", md->number[i]);
+            st = pz_yseq_push(c, seq, pz_ynode_new_str(c, name));
+        }
+        if (st == PZ_OK && npng == 0)
+            st = pz_ymap_set_str(c, man, "data.mode_view.pictures_skipped",
+                                 "gnuplot missing or failed (see the"
+                                 " warning)");
     }
     if (st == PZ_OK) st = pz_ymap_set_str(c, man, "data.shapes", opt_shapes
                                           ? "Phi_m.petsc (PETSc binary vectors, rows: dofmap.mtx)"

@@ -7,6 +7,7 @@
  * rd_patch_energy_raw (reduce/energy.h).
  * Memory per rank: the nodes of its elements times the modes.
  */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -89,16 +90,18 @@ static int own_nodes(pz_ctx *c, const pzm_model *m, int **node, int *nn,
     return PZ_OK;
 }
 
-/* The piece of this rank as an rd_vtu_mesh (fe's mesh.vtu restricted to
- * its elements: points = their nodes, cell data section, patch_top,
- * patch_bottom, element_tag as fe/src/stage.c writes them). */
-static int piece_mesh(pz_ctx *c, const pzm_model *m, const int *node, int nn,
-                      const int *pos, rd_vtu_mesh **out)
+/* fe's mesh.vtu restricted to the ne elements elem[] (mesh indices) and
+ * the nn points node[] (pos: mesh node -> point), as an rd_vtu_mesh: cell
+ * data section, patch_top, patch_bottom, element_tag as fe/src/stage.c
+ * writes them.  This rank's piece: its elements and their nodes; the
+ * whole mesh.vtu: every shell element and every node. */
+static int piece_mesh(pz_ctx *c, const pzm_model *m, const int *elem, int ne,
+                      const int *node, int nn, const int *pos,
+                      rd_vtu_mesh **out)
 {
     static const char *const cdn[4] = {"section", "patch_top",
                                        "patch_bottom", "element_tag"};
     const fe_mesh *mesh = m->mesh;
-    int ne = m->nelem_local;
     int64_t q = 0;
     rd_vtu_mesh *v = (rd_vtu_mesh *)pz_calloc(c, 1, sizeof *v);
     *out = NULL;
@@ -119,7 +122,7 @@ static int piece_mesh(pz_ctx *c, const pzm_model *m, const int *node, int nn,
     }
     v->off[0] = 0;
     for (int j = 0; j < ne; j++) {
-        int e = m->mine[j];
+        int e = elem[j];
         q += mesh->eptr[e + 1] - mesh->eptr[e];
         v->off[j + 1] = q;
         v->type[j] = mesh->etype[e] == FE_QUAD4 ? 9 : 5;
@@ -128,7 +131,7 @@ static int piece_mesh(pz_ctx *c, const pzm_model *m, const int *node, int nn,
     if (v->conn == NULL) goto nomem;
     q = 0;
     for (int j = 0; j < ne; j++) {
-        int e = m->mine[j];
+        int e = elem[j];
         for (int a = mesh->eptr[e]; a < mesh->eptr[e + 1]; a++)
             v->conn[q++] = pos[mesh->enode[a]];
     }
@@ -138,7 +141,7 @@ static int piece_mesh(pz_ctx *c, const pzm_model *m, const int *node, int nn,
         v->ncd = t + 1;
         if (v->cd_name[t] == NULL || v->cd[t] == NULL) goto nomem;
         for (int j = 0; j < ne; j++) {
-            int e = m->mine[j];
+            int e = elem[j];
             v->cd[t][j] = t == 0 ? m->L->elem_section[e]
                         : t == 1 ? m->L->ptop[e]
                         : t == 2 ? m->L->pbot[e] : (int64_t)mesh->etag[e];
@@ -163,7 +166,8 @@ int pzm_write_modes_vtk(pz_ctx *c, pzm_model *m, const pzm_modes *p,
     double *one = NULL, *mx = NULL, *gmx = NULL;
 
     st = own_nodes(c, m, &node, &nn, &pos);
-    if (st == PZ_OK) st = piece_mesh(c, m, node, nn, pos, &v);
+    if (st == PZ_OK)
+        st = piece_mesh(c, m, m->mine, m->nelem_local, node, nn, pos, &v);
     if (st == PZ_OK) {
         dofs = (int *)pz_malloc(c, 3 * (size_t)nn + 1, sizeof(int));
         row = (int *)pz_malloc(c, 3 * (size_t)nn + 1, sizeof(int));
@@ -331,5 +335,114 @@ done:
     pz_free(c, ar);
     pz_mat_free(c, &X);
     pz_mat_free(c, &raw);
+    return st;
+}
+
+/* move from/name to to/name (rank 0's files); a missing one is skipped
+ * when optional */
+static int move_file(pz_ctx *c, const char *from, const char *to,
+                     const char *name, int optional)
+{
+    int st = PZ_OK;
+    char *a = pz_asprintf(c, "%s/%s", from, name);
+    char *b = pz_asprintf(c, "%s/%s", to, name);
+    if (a == NULL || b == NULL) st = PZ_ERR_NOMEM;
+    else if (rename(a, b) != 0 && !(optional && errno == ENOENT))
+        st = PZ_ERROR(c, PZ_ERR_IO, "%s: cannot move to %s: %s", a, b,
+                      strerror(errno));
+    pz_free(c, a);
+    pz_free(c, b);
+    return st;
+}
+
+int pzm_write_pictures(pz_ctx *c, pzm_model *m, const pzm_modes *p,
+                       const int *cols, int ncols, const double *freq_hz,
+                       const int *number, int npic, const char *dir,
+                       int *npng)
+{
+    const fe_mesh *mesh = m->mesh;
+    int st = PZ_OK, ne = 0, *elem = NULL, *node = NULL;
+    Vec z = NULL;
+    VecScatter sc = NULL;
+    pz_mat *U = NULL;
+    rd_vtu_mesh *v = NULL;
+    char *scratch = NULL, *modes = NULL, name[64];
+    const PetscScalar *x;
+
+    *npng = 0;
+    if (npic > ncols) npic = ncols;
+    if (npic < 1) return PZ_OK;
+    if (pzm_rank == 0) st = pz_mat_new(c, 3 * mesh->nnode, npic, &U);
+    st = pzm_agree(c, st);
+    if (st < 0) return st;
+    /* the first npic shapes, whole, on rank 0 (one vector at a time) */
+    PZM_CALL(c, st, VecScatterCreateToZero(p->phi[0], &sc, &z));
+    for (int k = 0; k < npic; k++) {
+        PZM_CALL(c, st, VecScatterBegin(sc, p->phi[cols[k]], z, INSERT_VALUES,
+                                        SCATTER_FORWARD));
+        PZM_CALL(c, st, VecScatterEnd(sc, p->phi[cols[k]], z, INSERT_VALUES,
+                                      SCATTER_FORWARD));
+        if (pzm_rank != 0) continue;
+        PZM_CALL(c, st, VecGetArrayRead(z, &x));
+        /* translations in the rows of rd_modes_on_mesh: fixed DOFs 0 */
+        for (int q = 0; q < mesh->nnode; q++)
+            for (int a = 0; a < 3; a++) {
+                int d = m->L->node_dof[6 * q + a];
+                PZ_AT(U, 3 * q + a, k) = d >= 0 ? x[m->perm[d]] : 0.0;
+            }
+        PZM_CALL(c, st, VecRestoreArrayRead(z, &x));
+    }
+    if (pzm_rank != 0) goto done;
+    /* fe's mesh.vtu: every node, every shell element */
+    elem = (int *)pz_malloc(c, (size_t)mesh->nelem + 1, sizeof(int));
+    node = (int *)pz_malloc(c, (size_t)mesh->nnode + 1, sizeof(int));
+    if (elem == NULL || node == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    for (int e = 0; e < mesh->nelem; e++)
+        if (m->L->elem_section[e] >= 0) elem[ne++] = e;
+    for (int q = 0; q < mesh->nnode; q++) node[q] = q;
+    st = piece_mesh(c, m, elem, ne, node, mesh->nnode, node, &v);
+    if (st != PZ_OK) goto done;
+    /* reduce's renderer into a scratch folder (it also writes modes.vtu,
+     * modes/mode_<k>.vtu and modes.pvd of these few modes, which the
+     * pieces replace here); the pictures, their data and script are moved
+     * to where reduce leaves them */
+    scratch = pz_asprintf(c, "%s/pictures.tmp", dir);
+    modes = pz_asprintf(c, "%s/modes", dir);
+    if (scratch == NULL || modes == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    st = pz_rmtree(c, scratch);
+    if (st == PZ_OK) st = pz_mkdirs(c, scratch);
+    if (st == PZ_OK) st = pz_mkdirs(c, modes);
+    if (st == PZ_OK)
+        st = rd_modes_view_write(c, scratch, v, U, freq_hz, number, npic,
+                                 npng);
+    if (st < 0) goto done;
+    {
+        int s2 = PZ_OK;
+        char sm[4096];
+        snprintf(sm, sizeof sm, "%s/modes", scratch);
+        for (int i = 0; i < *npng && s2 == PZ_OK; i++) {
+            snprintf(name, sizeof name, "mode_%d.png", number[i]);
+            s2 = move_file(c, scratch, dir, name, 0);
+        }
+        for (int i = 0; i < npic && s2 == PZ_OK; i++) {
+            snprintf(name, sizeof name, "mode_%d.dat", number[i]);
+            s2 = move_file(c, sm, modes, name, 1);
+        }
+        if (s2 == PZ_OK) s2 = move_file(c, sm, modes, "mesh.dat", 1);
+        if (s2 == PZ_OK) s2 = move_file(c, sm, modes, "modes.gp", 1);
+        if (s2 == PZ_OK) s2 = move_file(c, sm, modes, "gnuplot.log", 1);
+        if (s2 == PZ_OK) s2 = pz_rmtree(c, scratch);
+        if (s2 != PZ_OK) st = s2;
+    }
+done:
+    st = pzm_agree(c, st);
+    VecScatterDestroy(&sc);
+    VecDestroy(&z);
+    pz_mat_free(c, &U);
+    rd_vtu_mesh_free(c, &v);
+    pz_free(c, elem);
+    pz_free(c, node);
+    pz_free(c, scratch);
+    pz_free(c, modes);
     return st;
 }

@@ -8,8 +8,9 @@
  *   solve.c    SLEPc Krylov-Schur shift-and-invert (MUMPS), inertia counts
  *              (MUMPS), Rayleigh-Ritz, the checks of reduce/modes.h, and
  *              the modal projections the state space needs
- *   output.c   the VTK pieces of the shapes (--shapes) and the
- *              strain-energy overlap, from ghosted mode values
+ *   output.c   the VTK pieces of the shapes (--shapes), the mode
+ *              pictures (rank 0) and the strain-energy overlap, from
+ *              ghosted or gathered mode values
  *   main.c     the command, the stage folder (rank 0 writes)
  */
 #ifndef PZM_H
@@ -154,6 +155,19 @@ int pzm_write_shapes(pz_ctx *c, pzm_model *m, const pzm_modes *p,
 int pzm_write_modes_vtk(pz_ctx *c, pzm_model *m, const pzm_modes *p,
                         const int *cols, int ncols, const double *freq_hz,
                         const int *number, const char *dir);
+
+/* The pictures mode_<k>.png of the first min(npic, ncols) kept pairs, as
+ * `piezoshell reduce` draws them: those shapes alone are gathered to rank
+ * 0 (VecScatterCreateToZero, one vector at a time), which draws them on
+ * the whole mesh with reduce's renderer (rd_modes_view_write, gnuplot)
+ * and leaves mode_<k>.png in dir, their data and script in dir/modes/
+ * (mesh.dat, mode_<k>.dat, modes.gp).  *npng: pictures drawn (rank 0).
+ * Returns PZ_WARNING on rank 0 (warning recorded, no pictures) when
+ * gnuplot is missing or fails, as reduce.  Collective. */
+int pzm_write_pictures(pz_ctx *c, pzm_model *m, const pzm_modes *p,
+                       const int *cols, int ncols, const double *freq_hz,
+                       const int *number, int npic, const char *dir,
+                       int *npng);
 
 /* The strain-energy overlap of reduce/energy.h for the first P of the
  * ncols kept pairs: each rank the raw terms of its own elements

@@ -10,6 +10,7 @@
 #include "pz_test.h"
 #include "core/dense.h"
 #include "core/mm.h"
+#include "core/stage.h"
 #include "core/yaml.h"
 #include "mpi_compare.h"
 
@@ -438,4 +439,55 @@ double mpit_vtk(const char *seq, const char *mpi, int np, double tol)
     free(where);
     vtk_free(&s);
     return worst;
+}
+
+int mpit_pictures(const char *seq, const char *mpi)
+{
+    pz_ctx c;
+    pz_stage_in *a = NULL, *b = NULL;
+    const pz_ynode *pa, *pb;
+    int n;
+    pz_ctx_init(&c);
+    if (pz_stage_open(&c, seq, "reduce", &a) != PZ_OK)
+        fail_msg("%s/reduce: %s", seq, c.msg);
+    if (pz_stage_open(&c, mpi, "reduce", &b) != PZ_OK)
+        fail_msg("%s/reduce: %s", mpi, c.msg);
+    pa = pz_stage_in_data(a, "mode_view.pictures");
+    pb = pz_stage_in_data(b, "mode_view.pictures");
+    if (pa == NULL || pa->kind != PZ_Y_SEQ)
+        fail_msg("%s: no data.mode_view.pictures list", seq);
+    if (pb == NULL || pb->kind != PZ_Y_SEQ)
+        fail_msg("%s: no data.mode_view.pictures list", mpi);
+    if (pa->n != pb->n)
+        fail_msg("pictures: %d in %s, %d in %s", pa->n, seq, pb->n, mpi);
+    /* gnuplot absent: both say why, as reduce does */
+    if (pa->n == 0 &&
+        (pz_stage_in_data(a, "mode_view.pictures_skipped") == NULL ||
+         pz_stage_in_data(b, "mode_view.pictures_skipped") == NULL))
+        fail_msg("no pictures and no data.mode_view.pictures_skipped");
+    for (int k = 0; k < pa->n; k++) {
+        char *path = NULL, sig[8];
+        FILE *f;
+        size_t got;
+        long size;
+        static const char png[8] = {'\x89', 'P', 'N', 'G', '\r', '\n',
+                                    '\x1a', '\n'};
+        assert_string_equal(pa->vals[k]->str, pb->vals[k]->str);
+        /* listed among the manifest's files (hash verified by open) */
+        if (pz_stage_in_path(&c, b, pb->vals[k]->str, &path) != PZ_OK)
+            fail_msg("%s: %s", mpi, c.msg);
+        f = fopen(path, "rb");
+        if (f == NULL) fail_msg("%s: %s", path, strerror(errno));
+        got = fread(sig, 1, 8, f);
+        fseek(f, 0, SEEK_END);
+        size = ftell(f);
+        fclose(f);
+        if (got != 8 || memcmp(sig, png, 8) != 0 || size < 1000)
+            fail_msg("%s: not a PNG (%ld bytes)", path, size);
+        pz_free(&c, path);
+    }
+    n = pa->n;
+    pz_stage_in_free(&c, &a);
+    pz_stage_in_free(&c, &b);
+    return n;
 }

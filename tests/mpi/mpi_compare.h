@@ -35,4 +35,10 @@ double mpit_energy(const char *seq, const char *mpi, double rtol);
  * Returns the largest such relative difference. */
 double mpit_vtk(const char *seq, const char *mpi, int np, double tol);
 
+/* seq's and mpi's data.mode_view.pictures list the same mode_<k>.png;
+ * each is among mpi's manifest files (hash verified) and is a PNG
+ * (signature, at least 1000 bytes); none in both means
+ * data.mode_view.pictures_skipped in both.  Returns the count. */
+int mpit_pictures(const char *seq, const char *mpi);
+
 #endif

@@ -22,6 +22,7 @@
 #include "pz_test.h"
 #include "core/dense.h"
 #include "core/mm.h"
+#include "core/stage.h"
 #include "mpi_compare.h"
 
 static void compare_dense(const char *a, const char *b, const char *name,
@@ -116,6 +117,8 @@ static void check_case(const char *rel, const char *tag, const char *sets,
     v1 = mpit_vtk(seq, m1, 1, 1e-7);
     v2 = mpit_vtk(seq, m2, 2, 1e-7);
     if (design) check_design(casepath, seq, m2, sets);
+    /* the pictures (with --shapes here; test_pictures without) */
+    if (design) assert_int_equal(mpit_pictures(seq, m2), mpit_pictures(seq, m1));
     print_message("%s: max relative frequency difference %.2e (1 rank), "
                   "%.2e (2 ranks); shapes sin(angle) %.2e, %.2e; energy "
                   "overlap %.2e, %.2e; modes.pvtu pieces %.2e, %.2e\n", rel,
@@ -142,6 +145,31 @@ static void test_scordelis(void **state)
     (void)state;
     check_case("meshes/verification/scordelis.yaml", "mpi_scordelis",
                "--set geometry.N=8", 0, 0);
+}
+
+/* the mode pictures without --shapes: the same mode_<k>.png as reduce
+ * (gnuplot present: the plate's three modes), listed alike, and the mode
+ * view of --shapes absent */
+static void test_pictures(void **state)
+{
+    char seq[2048], m2[4096];
+    int n;
+    pz_ctx c;
+    pz_stage_in *in = NULL;
+    (void)state;
+    snprintf(seq, sizeof seq, "%s", pz_test_tmpdir("mpi_pictures"));
+    snprintf(m2, sizeof m2, "%s/np2", seq);
+    mpit_seq(pz_test_src("meshes/plate/plate.yaml"), seq, "");
+    mpit_mpi(pz_test_src("meshes/plate/plate.yaml"), m2, 2, 0, "");
+    n = mpit_pictures(seq, m2);
+    if (system("command -v gnuplot > /dev/null 2>&1") == 0)
+        assert_int_equal(n, 3);
+    pz_ctx_init(&c);
+    assert_int_equal(pz_stage_open(&c, m2, "reduce", &in), PZ_OK);
+    assert_non_null(pz_stage_in_data(in, "mode_view.pvtu_skipped"));
+    assert_null(pz_stage_in_data(in, "mode_view.pvtu"));
+    pz_stage_in_free(&c, &in);
+    print_message("plate: %d mode pictures (2 ranks, no --shapes)\n", n);
 }
 
 /* a copy of the plate case with its mesh path absolute and the given
@@ -230,6 +258,7 @@ int main(void)
         cmocka_unit_test(test_plate),
         cmocka_unit_test(test_plate_beyond_truth),
         cmocka_unit_test(test_scordelis),
+        cmocka_unit_test(test_pictures),
         cmocka_unit_test(test_bad_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
