@@ -421,8 +421,13 @@ static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
         if (st == PZ_OK) st = pzm_write_shapes(c, &m, dsrc, cols, md->r, sp);
         pz_free(c, sp);
         if (st < 0) goto done;
-        st = pzm_write_modes_vtk(c, &m, dsrc, cols, md->r, md->freq_hz,
-                                 md->number, dir);
+        {
+            double t_vtk = now();
+            st = pzm_write_modes_vtk(c, &m, dsrc, cols, md->r, md->freq_hz,
+                                     md->number, dir);
+            pz_log(c, 2, "piezoshell-mpi: VTK pieces of %d modes written in "
+                   "%.3f s (rank 0)", md->r, now() - t_vtk);
+        }
         if (st < 0) goto done;
     }
 

@@ -2,15 +2,20 @@
  * (pzm.h): the VTK pieces of the mode shapes and the strain-energy overlap
  * of the patch regions.  Both work on a rank's own elements with the mode
  * values at their nodes (owned and ghost) gathered from the distributed
- * eigenvectors by one PETSc VecScatter; the files are written by reduce's
- * writer (reduce/modeview.h), the energy terms by reduce's
+ * eigenvectors by one PETSc VecScatter; the pieces are written here as
+ * VTK XML with zlib-compressed appended binary data (vtu_write_binary),
+ * the masters by reduce's writers (reduce/modeview.h), the pictures by
+ * reduce's renderer on rank 0, the energy terms by reduce's
  * rd_patch_energy_raw (reduce/energy.h).
  * Memory per rank: the nodes of its elements times the modes.
  */
 #include <errno.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <string.h>
+
+#include <zlib.h>
 
 #include "core/stage.h"
 #include "reduce/energy.h"
@@ -154,6 +159,162 @@ nomem:
     return PZ_ERR_NOMEM;
 }
 
+/* ---- the pieces in VTK XML, appended binary data, zlib ----------------- */
+
+/* VTK's zlib block layout (vtkZLibDataCompressor, header_type UInt64): the
+ * array's bytes in blocks of PZM_VTK_BLOCK, each compressed on its own;
+ * in front of them UInt64 [number of blocks, block size, size of a
+ * partial last block (0: the last is full), compressed size of each
+ * block]. */
+#define PZM_VTK_BLOCK 32768
+#define PZM_VTK_LEVEL 1             /* zlib's fastest */
+
+typedef struct vtk_enc {
+    unsigned char *b;        /* header + compressed blocks */
+    uint64_t len;
+} vtk_enc;
+
+static int vtk_encode(pz_ctx *c, const void *data, uint64_t nbytes,
+                      vtk_enc *e)
+{
+    uint64_t nb = (nbytes + PZM_VTK_BLOCK - 1) / PZM_VTK_BLOCK, *h;
+    uLong bound = compressBound(PZM_VTK_BLOCK);
+    size_t cap = (size_t)(8 * (3 + nb)) + (size_t)nb * bound + 1;
+    e->len = 0;
+    e->b = (unsigned char *)pz_malloc(c, cap, 1);
+    if (e->b == NULL) return PZ_ERR_NOMEM;
+    h = (uint64_t *)(void *)e->b;
+    h[0] = nb;
+    h[1] = PZM_VTK_BLOCK;
+    h[2] = nbytes % PZM_VTK_BLOCK;
+    e->len = 8 * (3 + nb);
+    for (uint64_t k = 0; k < nb; k++) {
+        uLong in = (uLong)(k + 1 < nb || h[2] == 0 ? PZM_VTK_BLOCK : h[2]);
+        uLongf out = bound;
+        if (compress2(e->b + e->len, &out,
+                      (const Bytef *)data + k * PZM_VTK_BLOCK, in,
+                      PZM_VTK_LEVEL) != Z_OK)
+            return PZ_ERROR(c, PZ_ERR_INTERNAL, "zlib compress2 failed");
+        h[3 + k] = out;
+        e->len += out;
+    }
+    return PZ_OK;
+}
+
+static void vtk_head(FILE *f, const char *type, const char *name, int ncomp,
+                     uint64_t *off, const vtk_enc *e)
+{
+    fprintf(f, "<DataArray type=\"%s\"", type);
+    if (name != NULL) fprintf(f, " Name=\"%s\"", name);
+    if (ncomp > 1) fprintf(f, " NumberOfComponents=\"%d\"", ncomp);
+    fprintf(f, " format=\"appended\" offset=\"%llu\"/>\n",
+            (unsigned long long)*off);
+    *off += e->len;
+}
+
+/* One piece at path, the layout and array types of reduce's
+ * rd_modes_vtu_write (field data freq_hz, mode_number; Points Float64;
+ * Cells connectivity and offsets Int64, types UInt8; the cell data Int64;
+ * point data node_tag Int64 and the Float64 vectors names[i] = column
+ * i0 + i of U times scale[i]: the .pvtu masters of rd_modes_pvtu_write
+ * declare these), every array but the small field data (ASCII) in one
+ * <AppendedData encoding="raw"> section, zlib-compressed
+ * (compressor="vtkZLibDataCompressor", header_type="UInt64", the machine's
+ * byte order as byte_order says; offset= counts from the byte after the
+ * '_').  The doubles are stored bit for bit.  PZ_ERR_IO "cannot write
+ * PATH: ...", PZ_ERR_NOMEM. */
+static int vtu_write_binary(pz_ctx *c, const char *path, const rd_vtu_mesh *v,
+                            const pz_mat *U, int i0, int i1,
+                            const char *const *names, const double *scale,
+                            const double *freq_hz, const int *number)
+{
+    const uint16_t one = 1;
+    const char *order = *(const unsigned char *)&one ? "LittleEndian"
+                                                      : "BigEndian";
+    uint64_t off = 0, nn = (uint64_t)v->nnode, nc = (uint64_t)v->ncell;
+    uint64_t nconn = (uint64_t)v->off[v->ncell];
+    int na = 5 + v->ncd + (i1 - i0), k = 0, st = PZ_OK, bad;
+    unsigned char *types = NULL;
+    double *buf = NULL;
+    vtk_enc *e = NULL;
+    FILE *f = NULL;
+
+    types = (unsigned char *)pz_malloc(c, (size_t)nc + 1, 1);
+    buf = (double *)pz_malloc(c, 3 * (size_t)nn + 1, sizeof(double));
+    e = (vtk_enc *)pz_calloc(c, (size_t)na, sizeof *e);
+    if (types == NULL || buf == NULL || e == NULL) {
+        st = PZ_ERR_NOMEM;
+        goto done;
+    }
+    for (uint64_t q = 0; q < nc; q++) types[q] = (unsigned char)v->type[q];
+    /* the arrays, encoded in the order of the file */
+    st = vtk_encode(c, v->xyz, 24 * nn, &e[k++]);
+    if (st == PZ_OK) st = vtk_encode(c, v->conn, 8 * nconn, &e[k++]);
+    if (st == PZ_OK) st = vtk_encode(c, v->off + 1, 8 * nc, &e[k++]);
+    if (st == PZ_OK) st = vtk_encode(c, types, nc, &e[k++]);
+    for (int a = 0; st == PZ_OK && a < v->ncd; a++)
+        st = vtk_encode(c, v->cd[a], 8 * nc, &e[k++]);
+    if (st == PZ_OK) st = vtk_encode(c, v->ntag, 8 * nn, &e[k++]);
+    for (int i = i0; st == PZ_OK && i < i1; i++) {
+        double sc = scale[i - i0];
+        for (uint64_t q = 0; q < 3 * nn; q++)
+            buf[q] = sc == 1.0 ? PZ_AT(U, q, i) : sc * PZ_AT(U, q, i);
+        st = vtk_encode(c, buf, 24 * nn, &e[k++]);
+    }
+    if (st != PZ_OK) goto done;
+    f = fopen(path, "wb");
+    if (f == NULL) {
+        st = PZ_ERROR(c, PZ_ERR_IO, "cannot write %s: %s", path,
+                      strerror(errno));
+        goto done;
+    }
+    k = 0;
+    fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\""
+            " version=\"1.0\" byte_order=\"%s\" header_type=\"UInt64\""
+            " compressor=\"vtkZLibDataCompressor\">\n<UnstructuredGrid>\n"
+            "<FieldData>\n<DataArray type=\"Float64\" Name=\"freq_hz\""
+            " NumberOfTuples=\"%d\" format=\"ascii\">\n", order, i1 - i0);
+    for (int i = i0; i < i1; i++) fprintf(f, "%.17g\n", freq_hz[i]);
+    fprintf(f, "</DataArray>\n<DataArray type=\"Int64\" Name=\"mode_number\""
+            " NumberOfTuples=\"%d\" format=\"ascii\">\n", i1 - i0);
+    for (int i = i0; i < i1; i++) fprintf(f, "%d\n", number[i]);
+    fprintf(f, "</DataArray>\n</FieldData>\n<Piece NumberOfPoints=\"%d\""
+            " NumberOfCells=\"%d\">\n<Points>\n", v->nnode, v->ncell);
+    vtk_head(f, "Float64", NULL, 3, &off, &e[k++]);
+    fprintf(f, "</Points>\n<Cells>\n");
+    vtk_head(f, "Int64", "connectivity", 1, &off, &e[k++]);
+    vtk_head(f, "Int64", "offsets", 1, &off, &e[k++]);
+    vtk_head(f, "UInt8", "types", 1, &off, &e[k++]);
+    fprintf(f, "</Cells>\n");
+    if (v->ncd > 0) {
+        fprintf(f, "<CellData Scalars=\"%s\">\n", v->cd_name[0]);
+        for (int a = 0; a < v->ncd; a++)
+            vtk_head(f, "Int64", v->cd_name[a], 1, &off, &e[k++]);
+        fprintf(f, "</CellData>\n");
+    }
+    fprintf(f, "<PointData Scalars=\"node_tag\" Vectors=\"%s\">\n",
+            names[0]);
+    vtk_head(f, "Int64", "node_tag", 1, &off, &e[k++]);
+    for (int i = i0; i < i1; i++)
+        vtk_head(f, "Float64", names[i - i0], 3, &off, &e[k++]);
+    fprintf(f, "</PointData>\n</Piece>\n</UnstructuredGrid>\n"
+            "<AppendedData encoding=\"raw\">\n_");
+    for (k = 0; k < na; k++) fwrite(e[k].b, 1, (size_t)e[k].len, f);
+    fprintf(f, "\n</AppendedData>\n</VTKFile>\n");
+done:
+    if (f != NULL) {
+        bad = ferror(f);
+        if ((fclose(f) != 0 || bad) && st == PZ_OK)
+            st = PZ_ERROR(c, PZ_ERR_IO, "cannot write %s: %s", path,
+                          strerror(errno));
+    }
+    for (k = 0; e != NULL && k < na; k++) pz_free(c, e[k].b);
+    pz_free(c, e);
+    pz_free(c, types);
+    pz_free(c, buf);
+    return st;
+}
+
 int pzm_write_modes_vtk(pz_ctx *c, pzm_model *m, const pzm_modes *p,
                         const int *cols, int ncols, const double *freq_hz,
                         const int *number, const char *dir)
@@ -211,9 +372,9 @@ int pzm_write_modes_vtk(pz_ctx *c, pzm_model *m, const pzm_modes *p,
     if (st < 0) goto done;
     /* every mode in one set of pieces */
     path = pz_asprintf(c, "%s/modes/modes_p%d.vtu", dir, pzm_rank);
-    st = path ? rd_modes_vtu_write(c, path, v, U, 0, ncols,
-                                   (const char *const *)names, one, freq_hz,
-                                   number) : PZ_ERR_NOMEM;
+    st = path ? vtu_write_binary(c, path, v, U, 0, ncols,
+                                 (const char *const *)names, one, freq_hz,
+                                 number) : PZ_ERR_NOMEM;
     PZ_FREE(c, &path);
     /* one set per mode, "displacement" scaled by the global largest */
     for (int i = 0; st == PZ_OK && i < ncols; i++) {
@@ -221,8 +382,8 @@ int pzm_write_modes_vtk(pz_ctx *c, pzm_model *m, const pzm_modes *p,
         double s1 = gmx[i] > 0 ? 1.0 / gmx[i] : 1.0;
         path = pz_asprintf(c, "%s/modes/mode_%d_p%d.vtu", dir, number[i],
                            pzm_rank);
-        st = path ? rd_modes_vtu_write(c, path, v, U, i, i + 1, &disp, &s1,
-                                       freq_hz, number) : PZ_ERR_NOMEM;
+        st = path ? vtu_write_binary(c, path, v, U, i, i + 1, &disp, &s1,
+                                     freq_hz, number) : PZ_ERR_NOMEM;
         PZ_FREE(c, &path);
     }
     if (st == PZ_OK && pzm_rank == 0) {

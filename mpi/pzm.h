@@ -149,8 +149,9 @@ int pzm_write_shapes(pz_ctx *c, pzm_model *m, const pzm_modes *p,
  * the pieces of its own elements (modes/modes_p<rank>.vtu with every kept
  * mode, modes/mode_<k>_p<rank>.vtu with "displacement" scaled to a largest
  * translation of 1 over all ranks), rank 0 the masters modes.pvtu,
- * modes/mode_<k>.pvtu and modes.pvd; reduce's writer (reduce/modeview.h)
- * writes every file.  cols: the ncols pairs of p kept, freq_hz and number
+ * modes/mode_<k>.pvtu and modes.pvd with reduce's writers
+ * (reduce/modeview.h); the pieces are VTK XML with zlib-compressed
+ * appended binary data (output.c), reduce's arrays and types.  cols: the ncols pairs of p kept, freq_hz and number
  * theirs.  Collective. */
 int pzm_write_modes_vtk(pz_ctx *c, pzm_model *m, const pzm_modes *p,
                         const int *cols, int ncols, const double *freq_hz,

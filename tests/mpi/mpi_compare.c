@@ -7,6 +7,8 @@
 #include <string.h>
 #include <sys/wait.h>
 
+#include <zlib.h>
+
 #include "pz_test.h"
 #include "core/dense.h"
 #include "core/mm.h"
@@ -250,6 +252,8 @@ double mpit_energy(const char *seq, const char *mpi, double rtol)
 
 typedef struct vtkf {
     char *buf;
+    size_t len;
+    const unsigned char *app;  /* past the '_' of <AppendedData>, or NULL */
     int np, nc, narrays;
     int64_t *tag;              /* np node tags */
 } vtkf;
@@ -264,16 +268,96 @@ static int attr_int(const char *s, const char *name)
     return atoi(p + strlen(key));
 }
 
-/* the n numbers of the DataArray named name (NULL if absent) */
-static double *vtk_array(const char *buf, const char *name, size_t n)
+/* attribute name of the start tag at s (up to '>'): out, or 0 if absent */
+static int attr_str(const char *s, const char *name, char *out, size_t cap)
 {
-    char key[128];
-    const char *p;
+    char key[64];
+    const char *p, *gt = strchr(s, '>'), *q;
+    snprintf(key, sizeof key, " %s=\"", name);
+    p = strstr(s, key);
+    if (p == NULL || (gt != NULL && p > gt)) return 0;
+    p += strlen(key);
+    q = strchr(p, '"');
+    snprintf(out, cap, "%.*s", (int)(q - p), p);
+    return 1;
+}
+
+/* An appended array, as VTK reads it (vtkXMLDataParser): at app + off,
+ * with the file's header_type UInt64 and compressor vtkZLibDataCompressor,
+ * UInt64 [blocks, block size, partial last block size or 0, compressed
+ * size of each block], then the zlib blocks; the n values of esize bytes
+ * (Int64 or Float64, this machine's byte order) into doubles. */
+static double *vtk_appended(const vtkf *f, const char *name, long off,
+                            const char *type, size_t n)
+{
+    const unsigned char *p = f->app + off, *end = (const unsigned char *)
+                                                  f->buf + f->len;
+    uint64_t h[3], *zs, want = 8 * (uint64_t)n, got = 0;
+    unsigned char *raw;
+    double *v;
+    if (f->app == NULL) fail_msg("array %s is appended, no AppendedData", name);
+    if (strcmp(type, "Float64") != 0 && strcmp(type, "Int64") != 0)
+        fail_msg("array %s: type %s (Int64 or Float64 expected)", name, type);
+    if (p + 24 > end) fail_msg("array %s: offset %ld past the end", name, off);
+    memcpy(h, p, 24);
+    p += 24;
+    if (h[1] == 0 || h[0] != (want + h[1] - 1) / h[1] ||
+        h[2] != want % h[1] || p + 8 * h[0] > end)
+        fail_msg("array %s: compression header [%llu %llu %llu] for %llu "
+                 "bytes", name, (unsigned long long)h[0],
+                 (unsigned long long)h[1], (unsigned long long)h[2],
+                 (unsigned long long)want);
+    zs = (uint64_t *)malloc(8 * (size_t)h[0] + 8);
+    memcpy(zs, p, 8 * (size_t)h[0]);
+    p += 8 * h[0];
+    raw = (unsigned char *)malloc((size_t)want + 1);
+    for (uint64_t k = 0; k < h[0]; k++) {
+        uLongf out = (uLongf)(k + 1 < h[0] || h[2] == 0 ? h[1] : h[2]);
+        uLongf exp = out;
+        if (p + zs[k] > end ||
+            uncompress(raw + got, &out, p, (uLong)zs[k]) != Z_OK ||
+            out != exp)
+            fail_msg("array %s: block %llu does not inflate to %lu bytes",
+                     name, (unsigned long long)k, (unsigned long)exp);
+        got += out;
+        p += zs[k];
+    }
+    if (got != want) fail_msg("array %s: %llu bytes, %llu expected", name,
+                              (unsigned long long)got,
+                              (unsigned long long)want);
+    v = (double *)malloc((n + 1) * sizeof *v);
+    for (size_t k = 0; k < n; k++) {
+        if (type[0] == 'F') memcpy(&v[k], raw + 8 * k, 8);
+        else {
+            int64_t t;
+            memcpy(&t, raw + 8 * k, 8);
+            v[k] = (double)t;
+        }
+    }
+    free(raw);
+    free(zs);
+    return v;
+}
+
+/* the n numbers of the DataArray named name (NULL if absent): ASCII
+ * (reduce's modes.vtu) or appended (piezoshell-mpi's pieces) */
+static double *vtk_array(const vtkf *f, const char *name, size_t n)
+{
+    char key[128], fmt[32] = "", type[32] = "", ofs[32] = "";
+    const char *p, *s;
     char *q;
     double *v;
     snprintf(key, sizeof key, "Name=\"%s\"", name);
-    p = strstr(buf, key);
+    p = strstr(f->buf, key);
     if (p == NULL) return NULL;
+    for (s = p; s > f->buf && strncmp(s, "<DataArray", 10) != 0; s--) {}
+    attr_str(s, "format", fmt, sizeof fmt);
+    attr_str(s, "type", type, sizeof type);
+    if (strcmp(fmt, "appended") == 0) {
+        if (!attr_str(s, "offset", ofs, sizeof ofs))
+            fail_msg("array %s: appended without an offset", name);
+        return vtk_appended(f, name, atol(ofs), type, n);
+    }
     p = strchr(p, '>') + 1;
     v = (double *)malloc((n + 1) * sizeof *v);
     for (size_t k = 0; k < n; k++) {
@@ -310,7 +394,23 @@ static void vtk_read(const char *path, vtkf *f)
     f->buf = (char *)malloc((size_t)len + 1);
     if (fread(f->buf, 1, (size_t)len, fp) != (size_t)len) fail_msg("read %s", path);
     f->buf[len] = '\0';
+    f->len = (size_t)len;
     fclose(fp);
+    f->app = NULL;
+    p = strstr(f->buf, "<AppendedData encoding=\"raw\">");
+    if (p != NULL) {
+        char ht[32] = "", cp[64] = "";
+        const char *vf = strstr(f->buf, "<VTKFile ");
+        p = strchr(p, '_');
+        if (p == NULL) fail_msg("%s: AppendedData without '_'", path);
+        f->app = (const unsigned char *)p + 1;
+        if (vf == NULL || !attr_str(vf, "header_type", ht, sizeof ht) ||
+            strcmp(ht, "UInt64") != 0 ||
+            !attr_str(vf, "compressor", cp, sizeof cp) ||
+            strcmp(cp, "vtkZLibDataCompressor") != 0)
+            fail_msg("%s: appended data without header_type=\"UInt64\" "
+                     "compressor=\"vtkZLibDataCompressor\"", path);
+    }
     p = strstr(f->buf, "<Piece ");
     if (p == NULL || strstr(f->buf, "type=\"UnstructuredGrid\"") == NULL)
         fail_msg("%s: not an UnstructuredGrid with a Piece", path);
@@ -318,7 +418,7 @@ static void vtk_read(const char *path, vtkf *f)
     f->nc = attr_int(p, "NumberOfCells");
     f->narrays = 0;
     for (p = f->buf; (p = strstr(p, "<DataArray ")) != NULL; p++) f->narrays++;
-    t = vtk_array(f->buf, "node_tag", (size_t)f->np);
+    t = vtk_array(f, "node_tag", (size_t)f->np);
     if (t == NULL) fail_msg("%s: no node_tag", path);
     f->tag = (int64_t *)malloc(((size_t)f->np + 1) * sizeof(int64_t));
     for (int k = 0; k < f->np; k++) f->tag[k] = (int64_t)t[k];
@@ -340,6 +440,13 @@ double mpit_vtk(const char *seq, const char *mpi, int np, double tol)
     int64_t maxtag = 0;
     int *where = NULL;           /* node tag -> point of the sequential */
     int sgn[64];
+    /* the program's own Phi_m.petsc, rows through dofmap.mtx: the pieces'
+     * doubles must be its values bit for bit */
+    pz_ctx c;
+    pz_mat *dmap;
+    double *Phi, umax[64];
+    int nd, *row = NULL;         /* 3 tag + comp - 1 -> row of Phi_m */
+    int64_t maxdt = 0;
 
     snprintf(path, sizeof path, "%s/reduce/modes.vtu", seq);
     vtk_read(path, &s);
@@ -350,6 +457,22 @@ double mpit_vtk(const char *seq, const char *mpi, int np, double tol)
     for (const char *p = s.buf; (p = next_mode(p)) != NULL; p++) nmode++;
     assert_true(nmode <= 64);
     assert_true(nmode > 0);
+    pz_ctx_init(&c);
+    snprintf(path, sizeof path, "%s/reduce/dofmap.mtx", mpi);
+    dmap = read_dense(&c, path);
+    nd = dmap->m;
+    for (int d = 0; d < nd; d++)
+        if ((int64_t)PZ_AT(dmap, d, 0) > maxdt) maxdt = (int64_t)PZ_AT(dmap, d, 0);
+    row = (int *)malloc(3 * ((size_t)maxdt + 1) * sizeof *row);
+    for (int64_t q = 0; q < 3 * (maxdt + 1); q++) row[q] = -1;
+    for (int d = 0; d < nd; d++) {
+        int cp = (int)PZ_AT(dmap, d, 1);
+        if (cp <= 3) row[3 * (int64_t)PZ_AT(dmap, d, 0) + cp - 1] = d;
+    }
+    Phi = (double *)malloc((size_t)nd * (size_t)nmode * sizeof *Phi);
+    snprintf(path, sizeof path, "%s/reduce/Phi_m.petsc", mpi);
+    assert_int_equal(read_petsc_vecs(path, nd, nmode, Phi), 0);
+    for (int i = 0; i < nmode; i++) umax[i] = 0;
     /* the masters exist and name every piece */
     {
         static const char *const masters[] = {"modes.pvtu", "modes.pvd"};
@@ -392,8 +515,8 @@ double mpit_vtk(const char *seq, const char *mpi, int np, double tol)
             for (int k = 0; k < i; k++) p = next_mode(p + 1);
             snprintf(name, sizeof name, "%.*s", (int)(strchr(p + 6, '"') - p - 6),
                      p + 6);
-            a = vtk_array(s.buf, name, 3 * (size_t)s.np);
-            b = vtk_array(pc.buf, name, 3 * (size_t)pc.np);
+            a = vtk_array(&s, name, 3 * (size_t)s.np);
+            b = vtk_array(&pc, name, 3 * (size_t)pc.np);
             if (b == NULL) fail_msg("%s: no %s", path, name);
             for (int k = 0; k < 3 * s.np; k++) amax = fmax(amax, fabs(a[k]));
             /* up to sign: the piece's values against the sequential ones
@@ -411,6 +534,28 @@ double mpit_vtk(const char *seq, const char *mpi, int np, double tol)
             /* one sign per mode, over all pieces (piece 0 sets it) */
             if (r == 0) sgn[i] = dp <= dm ? 1 : -1;
             dif = sgn[i] > 0 ? dp : dm;
+            /* bit for bit Phi_m.petsc's column of this name (the pieces'
+             * modes are in its column order), 0 at fixed DOFs */
+            {
+                int j = 0;
+                for (const char *t = next_mode(pc.buf);
+                     t != NULL && strncmp(t + 6, name, strlen(name)) != 0;
+                     t = next_mode(t + 1))
+                    j++;
+                assert_true(j < nmode);
+                for (int k = 0; k < pc.np; k++)
+                    for (int d = 0; d < 3; d++) {
+                        int64_t t = pc.tag[k];
+                        int q = t <= maxdt ? row[3 * t + d] : -1;
+                        double want = q >= 0 ? Phi[(size_t)j * (size_t)nd +
+                                                   (size_t)q] : 0.0;
+                        if (b[3 * k + d] != want)
+                            fail_msg("%s %s: point %d (tag %lld) comp %d: "
+                                     "%.17g, Phi_m.petsc %.17g", path, name,
+                                     k, (long long)t, d + 1, b[3 * k + d],
+                                     want);
+                    }
+            }
             if (!(dif <= tol * amax))
                 fail_msg("%s %s: difference %.3g of %.3g (sign %d)", path,
                          name, dif, amax, sgn[i]);
@@ -418,24 +563,53 @@ double mpit_vtk(const char *seq, const char *mpi, int np, double tol)
             free(a);
             free(b);
         }
-        vtk_free(&pc);
-        /* one file per mode and piece */
+        /* one file per mode and piece: "displacement" is the piece's
+         * mode times one factor (the largest translation over all pieces
+         * 1, checked below) */
         {
             int nm = 0;
+            char mname[32];
             for (const char *p = s.buf; (p = next_mode(p)) != NULL; p++) {
                 int k = atoi(p + 11);
-                FILE *fp;
+                vtkf mf;
+                double *u, *ph, big = 0, ratio = 0, err = 0, un = 0;
                 snprintf(path, sizeof path, "%s/reduce/modes/mode_%d_p%d.vtu",
                          mpi, k, r);
-                fp = fopen(path, "rb");
-                if (fp == NULL) fail_msg("no %s", path);
-                fclose(fp);
+                vtk_read(path, &mf);
+                assert_int_equal(mf.np, pc.np);
+                assert_int_equal(mf.nc, pc.nc);
+                u = vtk_array(&mf, "displacement", 3 * (size_t)mf.np);
+                snprintf(mname, sizeof mname, "mode_%d", k);
+                ph = vtk_array(&pc, mname, 3 * (size_t)pc.np);
+                if (u == NULL || ph == NULL) fail_msg("%s: no displacement", path);
+                for (int q = 0; q < 3 * mf.np; q++)
+                    if (fabs(ph[q]) > big) { big = fabs(ph[q]); ratio = u[q] / ph[q]; }
+                for (int q = 0; q < 3 * mf.np; q++)
+                    err = fmax(err, fabs(u[q] - ratio * ph[q]));
+                for (int q = 0; q < mf.np; q++)
+                    un = fmax(un, sqrt(u[3 * q] * u[3 * q] + u[3 * q + 1] *
+                                       u[3 * q + 1] + u[3 * q + 2] * u[3 * q + 2]));
+                if (!(err <= 1e-14)) fail_msg("%s: displacement is not a "
+                                              "multiple of %s (%.3g)", path,
+                                              mname, err);
+                umax[nm] = fmax(umax[nm], un);
+                free(u);
+                free(ph);
+                vtk_free(&mf);
                 nm++;
             }
             assert_int_equal(nm, nmode);
         }
+        vtk_free(&pc);
     }
     assert_int_equal(cells, s.nc);        /* the pieces cover the mesh once */
+    for (int i = 0; i < nmode; i++)
+        if (!(fabs(umax[i] - 1.0) <= 1e-12))
+            fail_msg("mode file %d: largest translation %.17g, not 1", i,
+                     umax[i]);
+    free(row);
+    free(Phi);
+    pz_mat_free(&c, &dmap);
     free(where);
     vtk_free(&s);
     return worst;
