@@ -732,7 +732,7 @@ static int mm_coord_body(mm_scan *s, const mm_hdr *h, int64_t m, int64_t n,
     char tok[48];
     size_t body_pos = s->pos;
     long long body_line = s->line;
-    int64_t *p, k, i, j, col;
+    int64_t *p, k, i = 0, j = 0, col;
     int st = PZ_OK, ntok;
     *A = NULL;
     /* each entry takes at least 6 bytes ("1 1 1\n", the last one may lack

@@ -666,7 +666,7 @@ static int parse_nodes_bin(parser *ps)
                         "dimension %d", ps->name, (long)(ps->p - ps->buf),
                         edim);
         for (k = 0; k < nin; k++) {
-            uint64_t tag;
+            uint64_t tag = 0;
             double zero[3] = {0, 0, 0};
             if ((st = bin_read(ps, &tag, 8, "Nodes")) != 0) return st;
             if (tag == 0 || tag > (uint64_t)INT64_MAX)

@@ -214,7 +214,7 @@ static int need_real(pz_ctx *c, const pz_case *cs, const char *path,
                      const char *why, double *v)
 {
     if (pz_case_node(cs, path) == NULL) {
-        char parent[512];
+        char parent[600];
         const char *dot;
         snprintf(parent, sizeof(parent), "%s", path);
         dot = strrchr(parent, '.');
