@@ -603,8 +603,9 @@ static void usage(FILE *f)
             "(Krylov-Schur, shift-and-invert, MUMPS), rank 0\nwrites "
             "OUTDIR/reduce/ (docs/mpi.md, docs/reduce.md); --shapes also "
             "writes Phi_m.petsc,\ndofmap.mtx and the shapes for ParaView "
-            "(modes.pvtu, modes.pvd, one piece per rank\nin modes/).  "
-            "OUTDIR defaults to out/<case name>.\n");
+            "(modes.pvtu, modes.pvd, one piece per rank\nin modes/, "
+            "binary VTK XML); rank 0 draws mode_<k>.png of the first 6 "
+            "modes (gnuplot).\nOUTDIR defaults to out/<case name>.\n");
 }
 
 static void print_warnings(pz_ctx *c)
