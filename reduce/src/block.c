@@ -140,12 +140,32 @@ static int rd_block_apply(rd_block_ws *w, const double *X, double *Y, int p)
  * a second pass when the first cancelled much of a column (Kahan's "twice
  * is enough" test, per block: a column whose norm fell below 1/sqrt(2) of
  * what it was; Giraud, Langou, Rozloznik, Comput. Math. Appl. 50, 2005);
- * h (m x p) += the coefficients. */
+ * h (m x p) += the coefficients.
+ * local > 0: first a pass against the last 'local' columns of V only.  In
+ * Lanczos the new block's large components lie along the last two blocks
+ * (the three-term recurrence), so that pass does the cancelling and the
+ * full pass after it cancels little: on the 1e5-DOF funnel (50 pairs) the
+ * second full pass, one more sweep over all of V, ran for 25 of 26 blocks
+ * without it, and with it for 1 (the block after the thick restart, which
+ * has components along all the kept Ritz vectors).  The test of the full
+ * pass is the same. */
 static void rd_block_cgs2(int n, int m, int p, const double *V, double *X,
-                          double *h, double *hw)
+                          double *h, double *hw, int local)
 {
     double before[RD_BLOCK_MAX];
     if (m == 0) return;
+    if (local > 0 && local < m) {
+        const double *Vl = V + (size_t)(m - local) * (size_t)n;
+        cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, local, p, n, 1.0,
+                    Vl, n, X, n, 0.0, hw, local);
+        cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, p, local,
+                    -1.0, Vl, n, hw, local, 1.0, X, n);
+        if (h != NULL)
+            for (int j = 0; j < p; j++)
+                for (int i = 0; i < local; i++)
+                    h[(size_t)(m - local + i) + (size_t)j * (size_t)m] +=
+                        hw[(size_t)i + (size_t)j * (size_t)local];
+    }
     for (int j = 0; j < p; j++)
         before[j] = cblas_dnrm2(n, X + (size_t)j * (size_t)n, 1);
     for (int pass = 0; pass < 2; pass++) {
@@ -192,7 +212,7 @@ static int rd_block_qr(pz_ctx *c, rd_block_ws *w, int m, const double *V,
         for (int tries = 0; tries < 3; tries++) {
             for (int k = 0; k < n; k++) x[k] = rd_block_rand(w);
             rd_block_project(w, x, 1);
-            rd_block_cgs2(n, m, 1, V, x, NULL, hw);
+            rd_block_cgs2(n, m, 1, V, x, NULL, hw, 0);
             /* against the other columns of the block (all orthonormal but
              * this one) */
             for (int pass = 0; pass < 2; pass++)
@@ -335,7 +355,7 @@ int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
         /* H(0:m, m-p:m) = V' W, W <- W - V V' W */
         memset(h, 0, (size_t)m * (size_t)p * sizeof *h);
         t_it = rd_block_now();
-        rd_block_cgs2(n, m, p, V, W, h, hw);
+        rd_block_cgs2(n, m, p, V, W, h, hw, 2 * p);
         for (int j = 0; j < p; j++)
             for (int i = 0; i < m; i++) {
                 double v = h[i + (size_t)j * (size_t)m];

@@ -9,14 +9,13 @@
  *     just above the highest mode wanted) is the number of negative pivots
  *     of K - s M (inertia.c, MUMPS); when Lanczos found fewer, it runs again
  *     on the operator with the found vectors deflated, for the difference;
- *   - after each run a Rayleigh-Ritz step on all vectors found (LAPACKE
- *     dsygvd on Phi' K Phi, Phi' M Phi) makes the set M-orthonormal and
- *     sorts it;
- *   - at the end one step of inverse iteration on every vector and a last
- *     Rayleigh-Ritz (see the comment there);
- *   - every kept pair is checked (relative residual, M-orthonormality).
- * Workspace: K Phi and M Phi (2 n k doubles), the k x k projections, the
- * factor of A, and Spectra's n x ncv basis.
+ *   - after each run one step of inverse iteration on all vectors found
+ *     and a Rayleigh-Ritz step (LAPACKE dsygvd on Phi' K Phi, Phi' M Phi)
+ *     make the set M-orthonormal and sort it (see the comment there);
+ *   - every kept pair is checked (relative residual from fresh products
+ *     with K and M, M-orthonormality).
+ * Workspace: M Phi and its stand-in for K Phi (2 n k doubles), the k x k
+ * projections, the factor of A, and the Lanczos basis (n x ncv).
  * Failure modes: see rd_modes_compute in the header.
  */
 #include <float.h>
@@ -81,7 +80,7 @@ static double rd_diag(const pz_sparse *A, int j)
  * RD_MM_CHUNK columns each (shifted.c) */
 static int rd_mat_mm(pz_ctx *c, const pz_sparse *A, const pz_mat *X, pz_mat *Y)
 {
-    return rd_sparse_mm(c, A, X->n, X->x, NULL, Y->x, 0);
+    return rd_sparse_mm(c, A, X->n, X->x, NULL, Y->x, NULL);
 }
 
 
@@ -119,10 +118,11 @@ done:
     return st;
 }
 
-/* Rayleigh-Ritz on the columns of Phi (n x k): with Kr = Phi' K Phi, Mr =
- * Phi' M Phi and Kr Q = Mr Q diag(lam), Q' Mr Q = I (dsygvd), replace Phi by
- * Phi Q, KPhi by KPhi Q, MPhi by MPhi Q.  lam ascending (k). */
-static int rd_rayleigh_ritz(pz_ctx *c, pz_mat *Phi, pz_mat *KPhi,
+/* Rayleigh-Ritz on the columns of Phi (n x k): with Kr = Phi' KPhi, Mr =
+ * Phi' MPhi (KPhi, MPhi: K Phi and M Phi, or what stands for them) and
+ * Kr Q = Mr Q diag(lam), Q' Mr Q = I (dsygvd), replace Phi by Phi Q and
+ * MPhi by MPhi Q.  lam ascending (k). */
+static int rd_rayleigh_ritz(pz_ctx *c, pz_mat *Phi, const pz_mat *KPhi,
                             pz_mat *MPhi, double *lam)
 {
     int st = PZ_OK, k = Phi->n;
@@ -148,14 +148,10 @@ static int rd_rayleigh_ritz(pz_ctx *c, pz_mat *Phi, pz_mat *KPhi,
                       " dependent", k, (int)info);
         goto done;
     }
-    /* Phi <- Phi Q, and the products with it */
+    /* Phi <- Phi Q, MPhi <- MPhi Q */
     st = pz_mat_mul(c, 0, 0, Phi, Kr, &T);
     if (st != PZ_OK) goto done;
     memcpy(Phi->x, T->x, (size_t)Phi->m * (size_t)k * sizeof(double));
-    pz_mat_free(c, &T);
-    st = pz_mat_mul(c, 0, 0, KPhi, Kr, &T);
-    if (st != PZ_OK) goto done;
-    memcpy(KPhi->x, T->x, (size_t)Phi->m * (size_t)k * sizeof(double));
     pz_mat_free(c, &T);
     st = pz_mat_mul(c, 0, 0, MPhi, Kr, &T);
     if (st != PZ_OK) goto done;
@@ -344,6 +340,7 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
     rd_factor *F = NULL;
     pz_mat *Phi = NULL, *KPhi = NULL, *MPhi = NULL, *V = NULL, *T = NULL;
     double *lam = NULL, *lrun = NULL, *ak = NULL, *am = NULL, *sgn = NULL;
+    double *kc = NULL, *mc = NULL;
     rd_modes *R = NULL;
     int *keep = NULL;
 
@@ -480,13 +477,18 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
                           o->maxit, sigma, in.ncv);
             goto done;
         }
-        /* Phi <- [Phi V] */
-        st = rd_hcat(c, Phi, V, &T);
-        if (st != PZ_OK) goto done;
-        pz_mat_free(c, &Phi);
-        pz_mat_free(c, &V);
-        Phi = T;
-        T = NULL;
+        /* Phi <- [Phi V] (the first run's V is Phi: no copy) */
+        if (Phi == NULL) {
+            Phi = V;
+            V = NULL;
+        } else {
+            st = rd_hcat(c, Phi, V, &T);
+            if (st != PZ_OK) goto done;
+            pz_mat_free(c, &Phi);
+            pz_mat_free(c, &V);
+            Phi = T;
+            T = NULL;
+        }
         nf = Phi->n;
         pz_mat_free(c, &KPhi);
         pz_mat_free(c, &MPhi);
@@ -497,21 +499,33 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         /* One step of inverse iteration on every vector found, Phi <- (K -
          * sigma M)^{-1} M Phi (one block solve), then Rayleigh-Ritz on the
          * lot (the solve acts column by column, so no Rayleigh-Ritz is
-         * needed before it; K Phi is made only after it, which keeps one
-         * n x nf block fewer alive during the solve).
+         * needed before it).
          * Spectra's test bounds the residual of the shift-inverted
          * operator; in K phi - lambda M phi the vector's remaining
          * components along high modes are amplified by up to omega_max^2 /
          * omega^2.  One solve damps them by (lambda - sigma) /
-         * (lambda_high - sigma). */
+         * (lambda_high - sigma).
+         * The projections need no product with K: with Phi0 the vectors
+         * before the solve, (K - sigma M) Phi = M Phi0, so K Phi = M Phi0
+         * + sigma M Phi, to the solve's backward error (the same order as
+         * the rounding of a product with K).  The residuals below are of
+         * products with K and M made afresh from the final vectors. */
         st = rd_factor_solve(F, MPhi->x, Phi->x, nf);
         if (st != PZ_OK) goto done;
         R->nops += nf;
         st = pz_mat_new(c, n, nf, &KPhi);
-        if (st == PZ_OK) st = rd_mat_mm(c, K, Phi, KPhi);
-        if (st == PZ_OK) st = rd_mat_mm(c, M, Phi, MPhi);
-        if (st == PZ_OK) st = rd_rayleigh_ritz(c, Phi, KPhi, MPhi, lam);
+        if (st == PZ_OK) st = rd_mat_mm(c, M, Phi, KPhi);   /* M Phi      */
         if (st != PZ_OK) goto done;
+        {
+            pz_mat *sw = KPhi;                 /* MPhi <- M Phi0 + sigma M Phi */
+            const size_t nn = (size_t)n * (size_t)nf;
+            for (size_t q = 0; q < nn; q++) MPhi->x[q] += sigma * sw->x[q];
+            KPhi = MPhi;
+            MPhi = sw;
+        }
+        st = rd_rayleigh_ritz(c, Phi, KPhi, MPhi, lam);
+        if (st != PZ_OK) goto done;
+        pz_mat_free(c, &KPhi);
 
         /* Count what should be there (the Cholesky factor is freed first:
          * MUMPS's LDL' then does not add to the peak memory; a re-run
@@ -579,7 +593,12 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
                              sizeof *ak);
     am = (double *)pz_malloc(c, (size_t)n * (size_t)(r < RD_MM_CHUNK ? r : RD_MM_CHUNK) + 1,
                              sizeof *am);
-    if (R->resid_floor == NULL || ak == NULL || am == NULL || sgn == NULL) {
+    kc = (double *)pz_malloc(c, (size_t)n * (size_t)(r < RD_MM_CHUNK ? r : RD_MM_CHUNK) + 1,
+                             sizeof *kc);
+    mc = (double *)pz_malloc(c, (size_t)n * (size_t)(r < RD_MM_CHUNK ? r : RD_MM_CHUNK) + 1,
+                             sizeof *mc);
+    if (R->resid_floor == NULL || ak == NULL || am == NULL || kc == NULL ||
+        mc == NULL || sgn == NULL) {
         st = PZ_ERR_NOMEM;
         goto done;
     }
@@ -590,8 +609,7 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         int j = keep[k], imax = 0;
         double l = lam[j], amax = 0.0, sg, rr = 0.0, nk = 0.0, nm = 0.0, np = 0.0;
         double *phi = &PZ_AT(R->Phi, 0, k);
-        const double *src = &PZ_AT(Phi, 0, j), *kp = &PZ_AT(KPhi, 0, j),
-                     *mp = &PZ_AT(MPhi, 0, j);
+        const double *src = &PZ_AT(Phi, 0, j), *kp, *mp;
         double fl = 0.0, den;
         const double *akv, *amv;
         /* a rigid-body mode's eigenvalue is 0: what the solver returns is
@@ -603,13 +621,16 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         sg = src[imax] < 0.0 ? -1.0 : 1.0;
         sgn[k] = sg;
         if (k % RD_MM_CHUNK == 0) {
-            /* |K| |phi|, |M| |phi| for this and the next kept vectors (a
-             * pass over K and M per RD_MM_CHUNK of them) */
+            /* K phi, |K| |phi|, M phi, |M| |phi| for this and the next
+             * kept vectors (one pass over K and one over M per
+             * RD_MM_CHUNK of them) */
             int b = r - k < RD_MM_CHUNK ? r - k : RD_MM_CHUNK;
-            st = rd_sparse_mm(c, K, b, Phi->x, keep + k, ak, 1);
-            if (st == PZ_OK) st = rd_sparse_mm(c, M, b, Phi->x, keep + k, am, 1);
+            st = rd_sparse_mm(c, K, b, Phi->x, keep + k, kc, ak);
+            if (st == PZ_OK) st = rd_sparse_mm(c, M, b, Phi->x, keep + k, mc, am);
             if (st != PZ_OK) goto done;
         }
+        kp = kc + (size_t)(k % RD_MM_CHUNK) * (size_t)n;
+        mp = mc + (size_t)(k % RD_MM_CHUNK) * (size_t)n;
         akv = ak + (size_t)(k % RD_MM_CHUNK) * (size_t)n;
         amv = am + (size_t)(k % RD_MM_CHUNK) * (size_t)n;
         for (int i = 0; i < n; i++) {
@@ -696,6 +717,8 @@ done:
     pz_free(c, keep);
     pz_free(c, ak);
     pz_free(c, am);
+    pz_free(c, kc);
+    pz_free(c, mc);
     pz_free(c, sgn);
     rd_modes_free(c, &R);
     return st;

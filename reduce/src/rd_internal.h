@@ -49,13 +49,14 @@ void rd_sparse_mm_rm(const pz_sparse *A, int b, const double *X, double *Y,
 /* The width (>= b) at which rd_sparse_mm_rm has a vectorized kernel: 4, 8,
  * 16, 24 or 32 for b up to 32, else b. */
 int rd_sparse_mm_width(int b);
-/* Y = A X (or |A| |X|) for k column-major vectors: column q of Y (n x k,
+/* Y = A X and Z = |A| |X| for k column-major vectors (either NULL: not
+ * computed; both: in one pass over A): column q of Y, Z (n x k,
  * overwritten) from column cols[q] of X (cols NULL: column q), A square,
- * through rd_sparse_mm_rm in chunks of RD_MM_CHUNK columns (workspace 2 n
- * RD_MM_CHUNK doubles).  PZ_ERR_NOMEM. */
+ * through the row-major kernels in chunks of RD_MM_CHUNK columns
+ * (workspace 2 or 3 n RD_MM_CHUNK doubles).  PZ_ERR_NOMEM. */
 #define RD_MM_CHUNK 32
 int rd_sparse_mm(pz_ctx *c, const pz_sparse *A, int k, const double *X,
-                 const int *cols, double *Y, int absval);
+                 const int *cols, double *Y, double *Z);
 /* Check the layout of a pz_sparse: square n x n, symmetric lower storage,
  * p monotone, rows sorted in range, values finite.  what names the matrix
  * in the message ("K").  PZ_ERR_INPUT. */

@@ -132,6 +132,81 @@ RD_MM_RM_KERNEL(rd_mm_rm16, 16)
 RD_MM_RM_KERNEL(rd_mm_rm24, 24)
 RD_MM_RM_KERNEL(rd_mm_rm32, 32)
 
+/* The same pass computing Y = A X and Z = |A| |X| together (the products
+ * and their rounding scales for the residual checks of modes.c: one sweep
+ * over A and X for both). */
+#define RD_MM_RM2_KERNEL(NAME, B)                                            \
+    static void NAME(const pz_sparse *A, const double *restrict X,           \
+                     double *restrict Y, double *restrict Z)                 \
+    {                                                                        \
+        for (int j = 0; j < A->n; j++) {                                     \
+            const double *restrict xj = X + (size_t)j * (B);                 \
+            double acc[B], acz[B];                                           \
+            for (int c = 0; c < (B); c++) acc[c] = acz[c] = 0.0;             \
+            for (int64_t q = A->p[j]; q < A->p[j + 1]; q++) {                \
+                const int64_t i = A->i[q];                                   \
+                const double v = A->x[q], va = fabs(v);                      \
+                double *restrict yi = Y + (size_t)i * (B);                   \
+                double *restrict zi = Z + (size_t)i * (B);                   \
+                const double *restrict xi = X + (size_t)i * (B);             \
+                for (int c = 0; c < (B); c++) {                              \
+                    yi[c] += v * xj[c];                                      \
+                    zi[c] += va * fabs(xj[c]);                               \
+                }                                                            \
+                if (A->symmetric && i != j)                                  \
+                    for (int c = 0; c < (B); c++) {                          \
+                        acc[c] += v * xi[c];                                 \
+                        acz[c] += va * fabs(xi[c]);                          \
+                    }                                                        \
+            }                                                                \
+            for (int c = 0; c < (B); c++) {                                  \
+                Y[(size_t)j * (B) + c] += acc[c];                            \
+                Z[(size_t)j * (B) + c] += acz[c];                            \
+            }                                                                \
+        }                                                                    \
+    }
+RD_MM_RM2_KERNEL(rd_mm_rm2_4, 4)
+RD_MM_RM2_KERNEL(rd_mm_rm2_8, 8)
+RD_MM_RM2_KERNEL(rd_mm_rm2_16, 16)
+RD_MM_RM2_KERNEL(rd_mm_rm2_24, 24)
+RD_MM_RM2_KERNEL(rd_mm_rm2_32, 32)
+
+/* Y = A X and Z = |A| |X|, row-major n x b (b a width of
+ * rd_sparse_mm_width, or 1), A symmetric (lower storage). */
+static void rd_sparse_mm_rm2(const pz_sparse *A, int b, const double *X,
+                             double *Y, double *Z)
+{
+    memset(Y, 0, (size_t)A->m * (size_t)b * sizeof *Y);
+    memset(Z, 0, (size_t)A->m * (size_t)b * sizeof *Z);
+    switch (b) {
+    case 4: rd_mm_rm2_4(A, X, Y, Z); return;
+    case 8: rd_mm_rm2_8(A, X, Y, Z); return;
+    case 16: rd_mm_rm2_16(A, X, Y, Z); return;
+    case 24: rd_mm_rm2_24(A, X, Y, Z); return;
+    case 32: rd_mm_rm2_32(A, X, Y, Z); return;
+    default: break;
+    }
+    for (int j = 0; j < A->n; j++) {
+        double *yj = Y + (size_t)j * (size_t)b, *zj = Z + (size_t)j * (size_t)b;
+        const double *xj = X + (size_t)j * (size_t)b;
+        for (int64_t q = A->p[j]; q < A->p[j + 1]; q++) {
+            const int64_t i = A->i[q];
+            const double v = A->x[q], va = fabs(v);
+            double *yi = Y + (size_t)i * (size_t)b, *zi = Z + (size_t)i * (size_t)b;
+            const double *xi = X + (size_t)i * (size_t)b;
+            for (int c = 0; c < b; c++) {
+                yi[c] += v * xj[c];
+                zi[c] += va * fabs(xj[c]);
+            }
+            if (A->symmetric && i != j)
+                for (int c = 0; c < b; c++) {
+                    yj[c] += v * xi[c];
+                    zj[c] += va * fabs(xi[c]);
+                }
+        }
+    }
+}
+
 int rd_sparse_mm_width(int b)
 {
     return b <= 1 ? b : b <= 4 ? 4 : b <= 8 ? 8 : b <= 16 ? 16 : b <= 24 ? 24
@@ -165,39 +240,65 @@ void rd_sparse_mm_rm(const pz_sparse *A, int b, const double *X, double *Y,
     }
 }
 
+#define RD_MM_TILE 256    /* rows per tile of the transposes below         */
+
 int rd_sparse_mm(pz_ctx *c, const pz_sparse *A, int k, const double *X,
-                 const int *cols, double *Y, int absval)
+                 const int *cols, double *Y, double *Z)
 {
     const int n = A->n, nb = k < RD_MM_CHUNK ? k : RD_MM_CHUNK;
     const int wmax = rd_sparse_mm_width(nb);
-    double *xr, *yr;
+    double *xr, *yr, *zr = NULL;
     if (k <= 0) return PZ_OK;
     xr = (double *)pz_malloc(c, (size_t)n * (size_t)wmax, sizeof *xr);
     yr = (double *)pz_malloc(c, (size_t)n * (size_t)wmax, sizeof *yr);
-    if (xr == NULL || yr == NULL) {
+    if (Y != NULL && Z != NULL)
+        zr = (double *)pz_malloc(c, (size_t)n * (size_t)wmax, sizeof *zr);
+    if (xr == NULL || yr == NULL || (Y != NULL && Z != NULL && zr == NULL)) {
         pz_free(c, xr);
         pz_free(c, yr);
+        pz_free(c, zr);
         return PZ_ERR_NOMEM;
     }
     for (int c0 = 0; c0 < k; c0 += nb) {
         /* b vectors, padded with zeros to a width the kernels have */
         const int b = k - c0 < nb ? k - c0 : nb, wd = rd_sparse_mm_width(b);
-        for (int q = 0; q < b; q++) {
-            const double *x = X + (size_t)(cols != NULL ? cols[c0 + q] : c0 + q)
-                                  * (size_t)n;
-            for (int i = 0; i < n; i++)
-                xr[(size_t)i * (size_t)wd + (size_t)q] = absval ? fabs(x[i]) : x[i];
+        const int absval = Y == NULL;    /* only |A| |X|: |X| transposed */
+        /* the transposes go by tiles of RD_MM_TILE rows, so that the rows
+         * of the row-major block stay in cache while its b columns are
+         * filled (column by column over all n rows, every store touched
+         * another cache line) */
+        for (int i0 = 0; i0 < n; i0 += RD_MM_TILE) {
+            const int i1 = n - i0 < RD_MM_TILE ? n : i0 + RD_MM_TILE;
+            for (int q = 0; q < b; q++) {
+                const double *x = X + (size_t)(cols != NULL ? cols[c0 + q]
+                                                            : c0 + q) * (size_t)n;
+                for (int i = i0; i < i1; i++)
+                    xr[(size_t)i * (size_t)wd + (size_t)q] =
+                        absval ? fabs(x[i]) : x[i];
+            }
+            for (int q = b; q < wd; q++)
+                for (int i = i0; i < i1; i++)
+                    xr[(size_t)i * (size_t)wd + (size_t)q] = 0.0;
         }
-        for (int q = b; q < wd; q++)
-            for (int i = 0; i < n; i++) xr[(size_t)i * (size_t)wd + (size_t)q] = 0.0;
-        rd_sparse_mm_rm(A, wd, xr, yr, absval);
-        for (int q = 0; q < b; q++) {
-            double *y = Y + (size_t)(c0 + q) * (size_t)n;
-            for (int i = 0; i < n; i++) y[i] = yr[(size_t)i * (size_t)wd + (size_t)q];
+        if (zr != NULL) rd_sparse_mm_rm2(A, wd, xr, yr, zr);
+        else rd_sparse_mm_rm(A, wd, xr, yr, absval);
+        for (int i0 = 0; i0 < n; i0 += RD_MM_TILE) {
+            const int i1 = n - i0 < RD_MM_TILE ? n : i0 + RD_MM_TILE;
+            for (int q = 0; q < b; q++) {
+                double *y = (Y != NULL ? Y : Z) + (size_t)(c0 + q) * (size_t)n;
+                for (int i = i0; i < i1; i++)
+                    y[i] = yr[(size_t)i * (size_t)wd + (size_t)q];
+                if (zr != NULL) {
+                    double *z = Z + (size_t)(c0 + q) * (size_t)n;
+                    for (int i = i0; i < i1; i++)
+                        z[i] = zr[(size_t)i * (size_t)wd + (size_t)q];
+                }
+            }
         }
     }
     pz_free(c, xr);
     pz_free(c, yr);
+    pz_free(c, zr);
     return PZ_OK;
 }
 

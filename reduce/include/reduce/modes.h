@@ -45,16 +45,19 @@
 /* Block Lanczos (rd_modes_opts.block): automatic block size (the
  * default), the largest accepted, the automatic size for nev pairs and the
  * default basis for nev pairs in blocks of p.  Measured on the funnel
- * refined to 1e5 and 3.6e5 DOF (bench/reduce/funnel.md): blocks of 4 are
- * fastest for 20 pairs, of 8 for 50; the block Krylov space needs more
- * vectors the larger the block (80 / 112 / 176 for 20 pairs in blocks of 4
- * / 8 / 16 without restarts).  The basis: 80 vectors for 20 pairs in
- * blocks of 4 (no restart), 152 for 50 in blocks of 8 (one restart, 208
- * vectors against 200 without; the peak memory 480 MB against 508 at 1e5
- * DOF, within 2x of K, M and L). */
+ * refined to 1e5 and 4.1e5 DOF (bench/reduce/funnel.md): the block Krylov
+ * space needs more vectors the larger the block (80 / 104 / 176 for 20
+ * pairs in blocks of 4 / 8 / 16 without restarts), but a vector of a block
+ * solve costs less the wider the block (at 4.1e5 DOF 0.099 / 0.048 / 0.036
+ * s against 0.22 s single).  For 20 pairs blocks of 8 take 8.3-8.6 s of
+ * Lanczos at 4.1e5 DOF against 11.3-13.8 s in blocks of 4 (at 1e5 DOF the
+ * two are within noise, 1.7-1.9 s); for 50 pairs blocks of 8 and 16 are
+ * within 10 %.  The basis: 120 vectors for 20 pairs in blocks of 8 (no
+ * restart), 152 for 50 (one restart); the peak memory stays within 2x of
+ * K, M and L (1.55x and 1.70x at 4.1e5 DOF). */
 #define RD_BLOCK_AUTO (-1)
 #define RD_BLOCK_MAX 64
-#define RD_BLOCK_SIZE(nev) ((nev) <= 24 ? 4 : (nev) <= 64 ? 8 : 16)
+#define RD_BLOCK_SIZE(nev) ((nev) <= 64 ? 8 : 16)
 #define RD_BLOCK_NCV(nev, p) \
     (3 * (nev) > (nev) + 20 + 10 * (p) ? 3 * (nev) : (nev) + 20 + 10 * (p))
 

@@ -1,0 +1,184 @@
+/* test_kernels.c: the sparse block products and the sliced block solves
+ * that the eigen-solver's hot loops run on (reduce/src/shifted.c,
+ * reduce/src/factor.c; declared in reduce/src/rd_internal.h).
+ *
+ * Oracles are dense computations of the same quantities:
+ *   - rd_sparse_mm: Y = A X and Z = |A| |X| (alone or together, in one
+ *     pass) for widths 1 to 50, across the kernels' fixed widths 4, 8, 16,
+ *     24, 32 (with zero padding in between) and the chunks of RD_MM_CHUNK,
+ *     with and without a column selection, against the dense products of
+ *     the full matrix L + L' - diag(L) (sums of at most ~30 terms each:
+ *     agreement to 1e-13 of |A| |X|, the rounding scale);
+ *   - rd_factor_solve: nrhs = 1 to 50 right-hand sides at once (sliced
+ *     into equal widths of at most 16 columns) against one column at a
+ *     time; and the residual A x - b to 1e-12 of |A| |x| + |b|.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "pz_test.h"
+#include "core/mm.h"
+#include "../../reduce/src/rd_internal.h"
+
+/* A random symmetric, diagonally dominant (so positive definite) n x n
+ * matrix in lower CSC storage, about 'per' off-diagonal entries per
+ * column, from the deterministic generator state s. */
+static pz_sparse *rand_spd(pz_ctx *c, int n, int per, unsigned *s)
+{
+    pz_sparse *A = NULL;
+    double *rowsum = calloc((size_t)n, sizeof *rowsum);
+    int64_t q = 0;
+    assert_non_null(rowsum);
+    assert_int_equal(pz_sparse_new(c, n, n, (int64_t)n * (per + 1), 1, &A),
+                     PZ_OK);
+    for (int j = 0; j < n; j++) {
+        int last = j;
+        A->p[j] = q;
+        A->i[q] = j;                        /* the diagonal, set below    */
+        A->x[q++] = 0.0;
+        for (int t = 0; t < per && last < n - 1; t++) {
+            int step;
+            *s = *s * 1103515245u + 12345u;
+            step = 1 + (int)((*s >> 8) % 9u);
+            if (last + step >= n) break;
+            last += step;
+            *s = *s * 1103515245u + 12345u;
+            A->i[q] = last;
+            A->x[q] = ((double)((*s >> 8) & 0xffff) / 65536.0) - 0.5;
+            rowsum[j] += fabs(A->x[q]);
+            rowsum[last] += fabs(A->x[q]);
+            q++;
+        }
+    }
+    A->p[n] = q;
+    for (int j = 0; j < n; j++) A->x[A->p[j]] = 1.0 + rowsum[j];
+    free(rowsum);
+    return A;
+}
+
+static double *rand_mat(int n, int k, unsigned *s)
+{
+    double *X = malloc((size_t)n * (size_t)k * sizeof *X);
+    assert_non_null(X);
+    for (size_t q = 0; q < (size_t)n * (size_t)k; q++) {
+        *s = *s * 1103515245u + 12345u;
+        X[q] = ((double)((*s >> 8) & 0xffff) / 32768.0) - 1.0;
+    }
+    return X;
+}
+
+/* dense full matrix of the lower storage */
+static double *dense_of(const pz_sparse *A)
+{
+    const int n = A->n;
+    double *D = calloc((size_t)n * (size_t)n, sizeof *D);
+    assert_non_null(D);
+    for (int j = 0; j < n; j++)
+        for (int64_t q = A->p[j]; q < A->p[j + 1]; q++) {
+            int64_t i = A->i[q];
+            D[(size_t)i + (size_t)j * (size_t)n] = A->x[q];
+            D[(size_t)j + (size_t)i * (size_t)n] = A->x[q];
+        }
+    return D;
+}
+
+static void test_sparse_mm(void **state)
+{
+    pz_ctx *c = *state;
+    unsigned s = 12345u;
+    const int n = 301, widths[] = {1, 3, 4, 5, 8, 13, 16, 24, 31, 32, 33, 50};
+    pz_sparse *A = rand_spd(c, n, 6, &s);
+    double *D = dense_of(A);
+    for (size_t w = 0; w < sizeof widths / sizeof widths[0]; w++) {
+        const int k = widths[w], kx = k + 5;
+        double *X = rand_mat(n, kx, &s);
+        double *Y = malloc((size_t)n * (size_t)k * sizeof *Y);
+        double *Z = malloc((size_t)n * (size_t)k * sizeof *Z);
+        double *Y1 = malloc((size_t)n * (size_t)k * sizeof *Y1);
+        double *Z1 = malloc((size_t)n * (size_t)k * sizeof *Z1);
+        int *cols = malloc((size_t)k * sizeof *cols);
+        assert_true(Y && Z && Y1 && Z1 && cols);
+        for (int q = 0; q < k; q++) cols[q] = (7 * q + 3) % kx;  /* a selection */
+        for (int sel = 0; sel < 2; sel++) {
+            const int *cs = sel ? cols : NULL;
+            assert_int_equal(rd_sparse_mm(c, A, k, X, cs, Y, Z), PZ_OK);
+            assert_int_equal(rd_sparse_mm(c, A, k, X, cs, Y1, NULL), PZ_OK);
+            assert_int_equal(rd_sparse_mm(c, A, k, X, cs, NULL, Z1), PZ_OK);
+            for (int q = 0; q < k; q++) {
+                const double *x = X + (size_t)(cs ? cs[q] : q) * (size_t)n;
+                for (int i = 0; i < n; i++) {
+                    double y = 0.0, z = 0.0;
+                    size_t at = (size_t)i + (size_t)q * (size_t)n;
+                    for (int j = 0; j < n; j++) {
+                        double a = D[(size_t)i + (size_t)j * (size_t)n];
+                        y += a * x[j];
+                        z += fabs(a) * fabs(x[j]);
+                    }
+                    assert_true(fabs(Y[at] - y) <= 1e-13 * z);
+                    assert_true(fabs(Y1[at] - y) <= 1e-13 * z);
+                    assert_true(fabs(Z[at] - z) <= 1e-13 * z);
+                    assert_true(fabs(Z1[at] - z) <= 1e-13 * z);
+                }
+            }
+        }
+        free(X);
+        free(Y);
+        free(Z);
+        free(Y1);
+        free(Z1);
+        free(cols);
+    }
+    free(D);
+    pz_sparse_free(c, &A);
+}
+
+static void test_factor_slices(void **state)
+{
+    pz_ctx *c = *state;
+    unsigned s = 777u;
+    const int n = 420, nrhs[] = {1, 2, 15, 16, 17, 33, 50};
+    pz_sparse *A = rand_spd(c, n, 8, &s);
+    rd_factor *F = NULL;
+    assert_int_equal(rd_factor_new(c, A, &F, NULL), PZ_OK);
+    for (size_t t = 0; t < sizeof nrhs / sizeof nrhs[0]; t++) {
+        const int k = nrhs[t];
+        double *B = rand_mat(n, k, &s);
+        double *Xb = malloc((size_t)n * (size_t)k * sizeof *Xb);
+        double *x1 = malloc((size_t)n * sizeof *x1);
+        double *r = malloc((size_t)n * (size_t)k * sizeof *r);
+        double *ra = malloc((size_t)n * (size_t)k * sizeof *ra);
+        assert_true(Xb && x1 && r && ra);
+        assert_int_equal(rd_factor_solve(F, B, Xb, k), PZ_OK);
+        /* A x - b against the rounding scale |A| |x| + |b| */
+        assert_int_equal(rd_sparse_mm(c, A, k, Xb, NULL, r, ra), PZ_OK);
+        for (size_t q = 0; q < (size_t)n * (size_t)k; q++)
+            assert_true(fabs(r[q] - B[q]) <= 1e-12 * (ra[q] + fabs(B[q])));
+        /* each column as a solve of its own: the same to rounding */
+        for (int q = 0; q < k; q++) {
+            const double *b = B + (size_t)q * (size_t)n;
+            const double *xb = Xb + (size_t)q * (size_t)n;
+            assert_int_equal(rd_factor_solve(F, b, x1, 1), PZ_OK);
+            for (int i = 0; i < n; i++)
+                assert_true(fabs(xb[i] - x1[i]) <= 1e-13 * (fabs(x1[i]) + 1e-3));
+        }
+        free(B);
+        free(Xb);
+        free(x1);
+        free(r);
+        free(ra);
+    }
+    rd_factor_free(c, &F);
+    pz_sparse_free(c, &A);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(test_sparse_mm, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_factor_slices, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
