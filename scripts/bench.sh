@@ -57,6 +57,12 @@ for lc in $funnel_lcs; do
     # shellcheck disable=SC2086
     step reduce-funnel-$lc "$py" bench/reduce/bench.py --build "$BUILD" --K "$fdir/fe/K.mtx" --M "$fdir/fe/M.mtx" --name "funnel, lc $lc" --k 20 50 --out bench/reduce/funnel.md $append $noscipy
     append="--out-append"
+    # and with both cores to BLAS (the default of an OpenBLAS program: what
+    # `piezoshell reduce` gets outside the tests), at the largest size only
+    if [ "$lc" = 0.0047 ]; then
+      # shellcheck disable=SC2086
+      OMP_NUM_THREADS=2 OPENBLAS_NUM_THREADS=2 step reduce-funnel-$lc-2threads "$py" bench/reduce/bench.py --build "$BUILD" --K "$fdir/fe/K.mtx" --M "$fdir/fe/M.mtx" --name "funnel, lc $lc, 2 threads" --k 20 50 --out bench/reduce/funnel.md $append $noscipy
+    fi
   fi
   rm -rf "$fdir"
 done
