@@ -57,7 +57,6 @@
 #include "rd_internal.h"
 #include "reduce/modes.h"
 
-#define RD_BLOCK_ROWS 4096      /* rows per chunk of the in-place restart  */
 
 static double rd_block_now(void)
 {
@@ -235,10 +234,9 @@ static int rd_block_qr(pz_ctx *c, rd_block_ws *w, int m, const double *V,
     return PZ_OK;
 }
 
-/* V(:, 0:l) <- V(:, 0:m) S(:, 0:l) in place (n x m basis, S m x m, l <= m),
- * RD_BLOCK_ROWS rows at a time through chunk (RD_BLOCK_ROWS x l) */
-static void rd_block_rotate(int n, int m, int l, double *V, const double *S,
-                            double *chunk)
+/* in place, by rows (rd_internal.h) */
+void rd_block_rotate(int n, int m, int l, double *V, const double *S,
+                     double *chunk)
 {
     for (int r0 = 0; r0 < n; r0 += RD_BLOCK_ROWS) {
         int nr = n - r0 < RD_BLOCK_ROWS ? n - r0 : RD_BLOCK_ROWS;

@@ -118,21 +118,18 @@ done:
     return st;
 }
 
-/* Rayleigh-Ritz on the columns of Phi (n x k): with Kr = Phi' KPhi, Mr =
- * Phi' MPhi (KPhi, MPhi: K Phi and M Phi, or what stands for them) and
- * Kr Q = Mr Q diag(lam), Q' Mr Q = I (dsygvd), replace Phi by Phi Q and
- * MPhi by MPhi Q.  lam ascending (k). */
-static int rd_rayleigh_ritz(pz_ctx *c, pz_mat *Phi, const pz_mat *KPhi,
-                            pz_mat *MPhi, double *lam)
+/* Rayleigh-Ritz on the columns of Phi (n x k), given the projections Kr
+ * = Phi' K Phi and Mr = Phi' M Phi (k x k, overwritten): with Kr Q = Mr Q
+ * diag(lam), Q' Mr Q = I (dsygvd), Phi <- Phi Q and MPhi <- MPhi Q, in
+ * place by rows.  lam ascending (k). */
+static int rd_rayleigh_ritz(pz_ctx *c, pz_mat *Phi, pz_mat *MPhi, pz_mat *Kr,
+                            pz_mat *Mr, double *lam)
 {
     int st = PZ_OK, k = Phi->n;
-    pz_mat *Kr = NULL, *Mr = NULL, *T = NULL;
+    double *chunk = NULL;
     lapack_int info;
 
     if (k == 0) return PZ_OK;
-    st = pz_mat_mul(c, 1, 0, Phi, KPhi, &Kr);        /* Kr = Phi' K Phi   */
-    if (st == PZ_OK) st = pz_mat_mul(c, 1, 0, Phi, MPhi, &Mr);
-    if (st != PZ_OK) goto done;
     for (int j = 0; j < k; j++)                      /* symmetrize         */
         for (int i = j + 1; i < k; i++) {
             double a = 0.5 * (PZ_AT(Kr, i, j) + PZ_AT(Kr, j, i));
@@ -148,18 +145,13 @@ static int rd_rayleigh_ritz(pz_ctx *c, pz_mat *Phi, const pz_mat *KPhi,
                       " dependent", k, (int)info);
         goto done;
     }
-    /* Phi <- Phi Q, MPhi <- MPhi Q */
-    st = pz_mat_mul(c, 0, 0, Phi, Kr, &T);
-    if (st != PZ_OK) goto done;
-    memcpy(Phi->x, T->x, (size_t)Phi->m * (size_t)k * sizeof(double));
-    pz_mat_free(c, &T);
-    st = pz_mat_mul(c, 0, 0, MPhi, Kr, &T);
-    if (st != PZ_OK) goto done;
-    memcpy(MPhi->x, T->x, (size_t)Phi->m * (size_t)k * sizeof(double));
+    chunk = (double *)pz_malloc(c, (size_t)RD_BLOCK_ROWS * (size_t)k,
+                                sizeof *chunk);
+    if (chunk == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    rd_block_rotate(Phi->m, k, k, Phi->x, Kr->x, chunk);
+    rd_block_rotate(MPhi->m, k, k, MPhi->x, Kr->x, chunk);
 done:
-    pz_mat_free(c, &Kr);
-    pz_mat_free(c, &Mr);
-    pz_mat_free(c, &T);
+    pz_free(c, chunk);
     return st;
 }
 
@@ -338,7 +330,8 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
     double count_shift = 0.0, knorm, mnorm;
     long nb = 0, cnt = 0;
     rd_factor *F = NULL;
-    pz_mat *Phi = NULL, *KPhi = NULL, *MPhi = NULL, *V = NULL, *T = NULL;
+    pz_mat *Phi = NULL, *MPhi = NULL, *V = NULL, *T = NULL;
+    pz_mat *Kr = NULL, *Mr = NULL;
     double *lam = NULL, *lrun = NULL, *ak = NULL, *am = NULL, *sgn = NULL;
     double *kc = NULL, *mc = NULL;
     rd_modes *R = NULL;
@@ -490,7 +483,6 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
             T = NULL;
         }
         nf = Phi->n;
-        pz_mat_free(c, &KPhi);
         pz_mat_free(c, &MPhi);
         st = pz_mat_new(c, n, nf, &MPhi);
         if (st == PZ_OK) st = rd_mat_mm(c, M, Phi, MPhi);
@@ -513,19 +505,16 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         st = rd_factor_solve(F, MPhi->x, Phi->x, nf);
         if (st != PZ_OK) goto done;
         R->nops += nf;
-        st = pz_mat_new(c, n, nf, &KPhi);
-        if (st == PZ_OK) st = rd_mat_mm(c, M, Phi, KPhi);   /* M Phi      */
+        st = pz_mat_mul(c, 1, 0, Phi, MPhi, &Kr);    /* Phi' M Phi0     */
+        if (st == PZ_OK) st = rd_mat_mm(c, M, Phi, MPhi);   /* M Phi  */
+        if (st == PZ_OK) st = pz_mat_mul(c, 1, 0, Phi, MPhi, &Mr);
         if (st != PZ_OK) goto done;
-        {
-            pz_mat *sw = KPhi;                 /* MPhi <- M Phi0 + sigma M Phi */
-            const size_t nn = (size_t)n * (size_t)nf;
-            for (size_t q = 0; q < nn; q++) MPhi->x[q] += sigma * sw->x[q];
-            KPhi = MPhi;
-            MPhi = sw;
-        }
-        st = rd_rayleigh_ritz(c, Phi, KPhi, MPhi, lam);
+        for (size_t q = 0; q < (size_t)nf * (size_t)nf; q++)
+            Kr->x[q] += sigma * Mr->x[q];              /* Phi' K Phi      */
+        st = rd_rayleigh_ritz(c, Phi, MPhi, Kr, Mr, lam);
+        pz_mat_free(c, &Kr);
+        pz_mat_free(c, &Mr);
         if (st != PZ_OK) goto done;
-        pz_mat_free(c, &KPhi);
 
         /* Count what should be there (the Cholesky factor is freed first:
          * MUMPS's LDL' then does not add to the peak memory; a re-run
@@ -585,8 +574,6 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         st = PZ_ERR_NOMEM;
         goto done;
     }
-    st = pz_mat_new(c, n, r, &R->Phi);
-    if (st != PZ_OK) goto done;
     R->resid_floor = (double *)pz_malloc(c, (size_t)r, sizeof(double));
     sgn = (double *)pz_malloc(c, (size_t)r + 1, sizeof *sgn);
     ak = (double *)pz_malloc(c, (size_t)n * (size_t)(r < RD_MM_CHUNK ? r : RD_MM_CHUNK) + 1,
@@ -608,7 +595,10 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
     for (int k = 0; k < r; k++) {
         int j = keep[k], imax = 0;
         double l = lam[j], amax = 0.0, sg, rr = 0.0, nk = 0.0, nm = 0.0, np = 0.0;
-        double *phi = &PZ_AT(R->Phi, 0, k);
+        /* the kept vectors, signed, move to the front of Phi in place
+         * (keep is ascending, j >= k: the columns still to be read lie
+         * behind) and Phi becomes R->Phi: no copy of the modes */
+        double *phi = &PZ_AT(Phi, 0, k);
         const double *src = &PZ_AT(Phi, 0, j), *kp, *mp;
         double fl = 0.0, den;
         const double *akv, *amv;
@@ -656,26 +646,22 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         R->freq_hz[k] = sqrt(l > 0.0 ? l : 0.0) / (2.0 * M_PI);
         if (R->resid[k] > R->max_resid) R->max_resid = R->resid[k];
     }
-    /* M-orthonormality of the kept set: max |Phi' M Phi - I| */
+    Phi->n = r;                               /* the kept, signed modes  */
+    R->Phi = Phi;
+    Phi = NULL;
+    /* M-orthonormality of the kept set: max |Phi' M Phi - I|, with M phi_k
+     * = s_k M Phi(:, keep[k]) (s_k the sign given to phi_k above): no new
+     * product with M and no copy */
     {
-        pz_mat *MP = NULL, *G = NULL;
-        st = pz_mat_new(c, n, r, &MP);
-        if (st == PZ_OK) {
-            /* M phi_k = s_k M Phi(:, keep[k]), s_k the sign given to phi_k
-             * above: no new product with M */
-            for (int k = 0; k < r; k++) {
-                const double *mp = &PZ_AT(MPhi, 0, keep[k]);
-                for (int i = 0; i < n; i++) PZ_AT(MP, i, k) = sgn[k] * mp[i];
-            }
-            st = pz_mat_mul(c, 1, 0, R->Phi, MP, &G);
-        }
+        pz_mat *G = NULL;
+        st = pz_mat_mul(c, 1, 0, R->Phi, MPhi, &G);         /* r x nf */
         if (st == PZ_OK)
             for (int j = 0; j < r; j++)
                 for (int i = 0; i < r; i++) {
-                    double e = fabs(PZ_AT(G, i, j) - (i == j ? 1.0 : 0.0));
+                    double e = fabs(sgn[j] * PZ_AT(G, i, keep[j]) -
+                                    (i == j ? 1.0 : 0.0));
                     if (e > R->orth) R->orth = e;
                 }
-        pz_mat_free(c, &MP);
         pz_mat_free(c, &G);
         if (st != PZ_OK) goto done;
     }
@@ -708,7 +694,8 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
 done:
     rd_factor_free(c, &F);
     pz_mat_free(c, &Phi);
-    pz_mat_free(c, &KPhi);
+    pz_mat_free(c, &Kr);
+    pz_mat_free(c, &Mr);
     pz_mat_free(c, &MPhi);
     pz_mat_free(c, &V);
     pz_mat_free(c, &T);

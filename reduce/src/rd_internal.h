@@ -57,6 +57,13 @@ int rd_sparse_mm_width(int b);
 #define RD_MM_CHUNK 32
 int rd_sparse_mm(pz_ctx *c, const pz_sparse *A, int k, const double *X,
                  const int *cols, double *Y, double *Z);
+/* V(:, 0:l) <- V(:, 0:m) S(:, 0:l) in place (n x m column-major, S m x m,
+ * l <= m), RD_BLOCK_ROWS rows at a time through chunk (RD_BLOCK_ROWS x l
+ * doubles): a rotation of a basis that takes no second n x l block
+ * (block.c). */
+#define RD_BLOCK_ROWS 4096
+void rd_block_rotate(int n, int m, int l, double *V, const double *S,
+                     double *chunk);
 /* Check the layout of a pz_sparse: square n x n, symmetric lower storage,
  * p monotone, rows sorted in range, values finite.  what names the matrix
  * in the message ("K").  PZ_ERR_INPUT. */
