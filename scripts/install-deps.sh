@@ -15,7 +15,9 @@ core=(cmake ninja-build make gcc g++ pkg-config libsuitesparse-dev
       libcmocka-dev libyaml-dev libxxhash-dev gmsh gnuplot-nox
       libmumps-seq-dev python3)
 deploy=(gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)
-tools=(valgrind clang libclang-rt-14-dev calculix-ccx)
+# python3-vtk9, python3-numpy: VTK's own reader of the MPI path's binary
+# pieces, for /usr/bin/python3 (test mpi.vtk)
+tools=(valgrind clang libclang-rt-14-dev calculix-ccx python3-vtk9 python3-numpy)
 # distributed (piezoshell-mpi, docs/mpi.md): PETSc and SLEPc bring Open MPI
 # and the MPI build of MUMPS; installed when root runs the default install
 # and with --all (CI), never required by --check (the component is optional)
