@@ -3,6 +3,8 @@
 # backend (piezoshell fe + reduce) on the funnel refined by geometry.lc:
 # wall time and peak resident memory per rank (GNU time, one per process).
 #   bench/mpi/scaling.sh BUILD LC [LC ...]      e.g. build 0.03 0.015
+# RECOMB=0: gmsh's simple quad recombination instead of the case's blossom
+# (geometry.recombination; blossom grows too fast for 1e6-DOF meshes).
 # Writes lines "lc backend ranks dofs wall_s maxrss_MB(per rank)" to stdout.
 # Timings with more ranks than cores mean nothing (docs/mpi.md).
 set -euo pipefail
@@ -16,6 +18,7 @@ T=/usr/bin/time
 printf "%-7s %-14s %5s %8s %8s %s\n" lc backend ranks dofs wall_s maxrss_MB
 for lc in "$@"; do
   set_="--set geometry.lc=$lc --set geometry.lc_patch=$(python3 -c "print(min($lc, 0.0125))")"
+  if [ -n "${RECOMB:-}" ]; then set_="$set_ --set geometry.recombination=$RECOMB"; fi
   o=$tmp/seq_$lc
   t0=$(date +%s.%N)
   $T -f "%M" -o $tmp/rss_fe $build/bin/piezoshell fe $case_ -o $o -q $set_

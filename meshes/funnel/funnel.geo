@@ -33,6 +33,11 @@
 //                     change when lc does
 //   shaker_pos, shaker_angle  the shaker point (meridian fraction, deg)
 //   lc, lc_patch      element size on the shell and on the patches [m]
+//   recombination     gmsh's quad recombination (Mesh.RecombinationAlgorithm):
+//                     1 blossom (gmsh's default, the case's meshes), 0
+//                     simple: the blossom matching grows faster than the
+//                     mesh (at lc = 0.0028, 1.1e6 DOF, more than 8 minutes
+//                     against 12 s), so the large benchmark meshes use 0
 SetFactory("OpenCASCADE");
 DefineConstant[ r_narrow = 0.33, r_wide = 0.55, length = 0.40,
                 flare = 0.0, flare_length = 0.05,
@@ -44,7 +49,7 @@ DefineConstant[ r_narrow = 0.33, r_wide = 0.55, length = 0.40,
                 mount_shift3 = 0, mount_shift4 = 0,
                 mount_width = 0.0, mount_nodes = 3, lc_mount = 0,
                 shaker_pos = 0.9, shaker_angle = 90,
-                lc = 0.03, lc_patch = 0.0125 ];
+                lc = 0.03, lc_patch = 0.0125, recombination = 1 ];
 Geometry.Tolerance = 1e-9;
 Lm = Sqrt((r_wide - r_narrow)^2 + length^2);   // meridian length [m]
 dr = (r_wide - r_narrow) / Lm;                 // dr/ds
@@ -207,4 +212,5 @@ EndIf
 Mesh.MeshSizeMax = lc;
 Mesh.MeshSizeExtendFromBoundary = 1;
 Mesh.RecombineAll = 1;
+Mesh.RecombinationAlgorithm = recombination;
 Mesh.Algorithm = 6;
