@@ -105,39 +105,12 @@ done:
  * loops over the B values of a row (measured on the 3.6e5-DOF funnel's M:
  * 3 GFlop/s with the width a run-time loop bound).  The mirrored updates
  * of row j gather in a local accumulator (the diagonal entry's row is
- * row j itself). */
-#define RD_MM_RM_KERNEL(NAME, B)                                             \
+ * row j itself).  WZ (a constant 0 or 1): also Z = |A| |X| in the same
+ * pass (the products and their rounding scales for the residual checks
+ * of modes.c: one sweep over A and X for both). */
+#define RD_MM_RM_KERNEL(NAME, B, WZ)                                         \
     static void NAME(const pz_sparse *A, const double *restrict X,           \
-                     double *restrict Y, int absval)                         \
-    {                                                                        \
-        for (int j = 0; j < A->n; j++) {                                     \
-            const double *restrict xj = X + (size_t)j * (B);                 \
-            double acc[B];                                                   \
-            for (int c = 0; c < (B); c++) acc[c] = 0.0;                      \
-            for (int64_t q = A->p[j]; q < A->p[j + 1]; q++) {                \
-                const int64_t i = A->i[q];                                   \
-                const double v = absval ? fabs(A->x[q]) : A->x[q];           \
-                double *restrict yi = Y + (size_t)i * (B);                   \
-                const double *restrict xi = X + (size_t)i * (B);             \
-                for (int c = 0; c < (B); c++) yi[c] += v * xj[c];            \
-                if (A->symmetric && i != j)                                  \
-                    for (int c = 0; c < (B); c++) acc[c] += v * xi[c];       \
-            }                                                                \
-            for (int c = 0; c < (B); c++) Y[(size_t)j * (B) + c] += acc[c];  \
-        }                                                                    \
-    }
-RD_MM_RM_KERNEL(rd_mm_rm4, 4)
-RD_MM_RM_KERNEL(rd_mm_rm8, 8)
-RD_MM_RM_KERNEL(rd_mm_rm16, 16)
-RD_MM_RM_KERNEL(rd_mm_rm24, 24)
-RD_MM_RM_KERNEL(rd_mm_rm32, 32)
-
-/* The same pass computing Y = A X and Z = |A| |X| together (the products
- * and their rounding scales for the residual checks of modes.c: one sweep
- * over A and X for both). */
-#define RD_MM_RM2_KERNEL(NAME, B)                                            \
-    static void NAME(const pz_sparse *A, const double *restrict X,           \
-                     double *restrict Y, double *restrict Z)                 \
+                     double *restrict Y, double *restrict Z, int absval)     \
     {                                                                        \
         for (int j = 0; j < A->n; j++) {                                     \
             const double *restrict xj = X + (size_t)j * (B);                 \
@@ -145,67 +118,36 @@ RD_MM_RM_KERNEL(rd_mm_rm32, 32)
             for (int c = 0; c < (B); c++) acc[c] = acz[c] = 0.0;             \
             for (int64_t q = A->p[j]; q < A->p[j + 1]; q++) {                \
                 const int64_t i = A->i[q];                                   \
-                const double v = A->x[q], va = fabs(v);                      \
+                const double va = fabs(A->x[q]), v = absval ? va : A->x[q];  \
                 double *restrict yi = Y + (size_t)i * (B);                   \
-                double *restrict zi = Z + (size_t)i * (B);                   \
                 const double *restrict xi = X + (size_t)i * (B);             \
-                for (int c = 0; c < (B); c++) {                              \
-                    yi[c] += v * xj[c];                                      \
-                    zi[c] += va * fabs(xj[c]);                               \
+                for (int c = 0; c < (B); c++) yi[c] += v * xj[c];            \
+                if (WZ) {                                                    \
+                    double *restrict zi = Z + (size_t)i * (B);               \
+                    for (int c = 0; c < (B); c++) zi[c] += va * fabs(xj[c]); \
                 }                                                            \
-                if (A->symmetric && i != j)                                  \
-                    for (int c = 0; c < (B); c++) {                          \
-                        acc[c] += v * xi[c];                                 \
-                        acz[c] += va * fabs(xi[c]);                          \
-                    }                                                        \
+                if (A->symmetric && i != j) {                                \
+                    for (int c = 0; c < (B); c++) acc[c] += v * xi[c];       \
+                    if (WZ)                                                  \
+                        for (int c = 0; c < (B); c++)                        \
+                            acz[c] += va * fabs(xi[c]);                      \
+                }                                                            \
             }                                                                \
-            for (int c = 0; c < (B); c++) {                                  \
-                Y[(size_t)j * (B) + c] += acc[c];                            \
-                Z[(size_t)j * (B) + c] += acz[c];                            \
-            }                                                                \
+            for (int c = 0; c < (B); c++) Y[(size_t)j * (B) + c] += acc[c];  \
+            if (WZ)                                                          \
+                for (int c = 0; c < (B); c++) Z[(size_t)j * (B) + c] += acz[c]; \
         }                                                                    \
     }
-RD_MM_RM2_KERNEL(rd_mm_rm2_4, 4)
-RD_MM_RM2_KERNEL(rd_mm_rm2_8, 8)
-RD_MM_RM2_KERNEL(rd_mm_rm2_16, 16)
-RD_MM_RM2_KERNEL(rd_mm_rm2_24, 24)
-RD_MM_RM2_KERNEL(rd_mm_rm2_32, 32)
-
-/* Y = A X and Z = |A| |X|, row-major n x b (b a width of
- * rd_sparse_mm_width, or 1), A symmetric (lower storage). */
-static void rd_sparse_mm_rm2(const pz_sparse *A, int b, const double *X,
-                             double *Y, double *Z)
-{
-    memset(Y, 0, (size_t)A->m * (size_t)b * sizeof *Y);
-    memset(Z, 0, (size_t)A->m * (size_t)b * sizeof *Z);
-    switch (b) {
-    case 4: rd_mm_rm2_4(A, X, Y, Z); return;
-    case 8: rd_mm_rm2_8(A, X, Y, Z); return;
-    case 16: rd_mm_rm2_16(A, X, Y, Z); return;
-    case 24: rd_mm_rm2_24(A, X, Y, Z); return;
-    case 32: rd_mm_rm2_32(A, X, Y, Z); return;
-    default: break;
-    }
-    for (int j = 0; j < A->n; j++) {
-        double *yj = Y + (size_t)j * (size_t)b, *zj = Z + (size_t)j * (size_t)b;
-        const double *xj = X + (size_t)j * (size_t)b;
-        for (int64_t q = A->p[j]; q < A->p[j + 1]; q++) {
-            const int64_t i = A->i[q];
-            const double v = A->x[q], va = fabs(v);
-            double *yi = Y + (size_t)i * (size_t)b, *zi = Z + (size_t)i * (size_t)b;
-            const double *xi = X + (size_t)i * (size_t)b;
-            for (int c = 0; c < b; c++) {
-                yi[c] += v * xj[c];
-                zi[c] += va * fabs(xj[c]);
-            }
-            if (A->symmetric && i != j)
-                for (int c = 0; c < b; c++) {
-                    yj[c] += v * xi[c];
-                    zj[c] += va * fabs(xi[c]);
-                }
-        }
-    }
-}
+RD_MM_RM_KERNEL(rd_mm_rm4, 4, 0)
+RD_MM_RM_KERNEL(rd_mm_rm8, 8, 0)
+RD_MM_RM_KERNEL(rd_mm_rm16, 16, 0)
+RD_MM_RM_KERNEL(rd_mm_rm24, 24, 0)
+RD_MM_RM_KERNEL(rd_mm_rm32, 32, 0)
+RD_MM_RM_KERNEL(rd_mm_rmz4, 4, 1)
+RD_MM_RM_KERNEL(rd_mm_rmz8, 8, 1)
+RD_MM_RM_KERNEL(rd_mm_rmz16, 16, 1)
+RD_MM_RM_KERNEL(rd_mm_rmz24, 24, 1)
+RD_MM_RM_KERNEL(rd_mm_rmz32, 32, 1)
 
 int rd_sparse_mm_width(int b)
 {
@@ -213,31 +155,54 @@ int rd_sparse_mm_width(int b)
          : b <= 32 ? 32 : b;
 }
 
-void rd_sparse_mm_rm(const pz_sparse *A, int b, const double *X, double *Y,
-                     int absval)
+/* Y = A X (|A| X with absval) and, Z not NULL, Z = |A| |X|: row-major n x
+ * b, through the fixed-width kernels or, for other widths, a run-time
+ * loop. */
+static void rd_sparse_mm_rmz(const pz_sparse *A, int b, const double *X,
+                             double *Y, double *Z, int absval)
 {
     memset(Y, 0, (size_t)A->m * (size_t)b * sizeof *Y);
-    switch (b) {
-    case 4: rd_mm_rm4(A, X, Y, absval); return;
-    case 8: rd_mm_rm8(A, X, Y, absval); return;
-    case 16: rd_mm_rm16(A, X, Y, absval); return;
-    case 24: rd_mm_rm24(A, X, Y, absval); return;
-    case 32: rd_mm_rm32(A, X, Y, absval); return;
+    if (Z != NULL) memset(Z, 0, (size_t)A->m * (size_t)b * sizeof *Z);
+    switch (Z != NULL ? -b : b) {
+    case 4: rd_mm_rm4(A, X, Y, Z, absval); return;
+    case 8: rd_mm_rm8(A, X, Y, Z, absval); return;
+    case 16: rd_mm_rm16(A, X, Y, Z, absval); return;
+    case 24: rd_mm_rm24(A, X, Y, Z, absval); return;
+    case 32: rd_mm_rm32(A, X, Y, Z, absval); return;
+    case -4: rd_mm_rmz4(A, X, Y, Z, absval); return;
+    case -8: rd_mm_rmz8(A, X, Y, Z, absval); return;
+    case -16: rd_mm_rmz16(A, X, Y, Z, absval); return;
+    case -24: rd_mm_rmz24(A, X, Y, Z, absval); return;
+    case -32: rd_mm_rmz32(A, X, Y, Z, absval); return;
     default: break;
     }
     for (int j = 0; j < A->n; j++) {
         const double *xj = X + (size_t)j * (size_t)b;
         double *yj = Y + (size_t)j * (size_t)b;
+        double *zj = Z != NULL ? Z + (size_t)j * (size_t)b : NULL;
         for (int64_t q = A->p[j]; q < A->p[j + 1]; q++) {
             const int64_t i = A->i[q];
-            const double v = absval ? fabs(A->x[q]) : A->x[q];
+            const double va = fabs(A->x[q]), v = absval ? va : A->x[q];
             double *yi = Y + (size_t)i * (size_t)b;
             const double *xi = X + (size_t)i * (size_t)b;
             for (int c = 0; c < b; c++) yi[c] += v * xj[c];
-            if (A->symmetric && i != j)
+            if (zj != NULL) {
+                double *zi = Z + (size_t)i * (size_t)b;
+                for (int c = 0; c < b; c++) zi[c] += va * fabs(xj[c]);
+            }
+            if (A->symmetric && i != j) {
                 for (int c = 0; c < b; c++) yj[c] += v * xi[c];
+                if (zj != NULL)
+                    for (int c = 0; c < b; c++) zj[c] += va * fabs(xi[c]);
+            }
         }
     }
+}
+
+void rd_sparse_mm_rm(const pz_sparse *A, int b, const double *X, double *Y,
+                     int absval)
+{
+    rd_sparse_mm_rmz(A, b, X, Y, NULL, absval);
 }
 
 #define RD_MM_TILE 256    /* rows per tile of the transposes below         */
@@ -280,8 +245,7 @@ int rd_sparse_mm(pz_ctx *c, const pz_sparse *A, int k, const double *X,
                 for (int i = i0; i < i1; i++)
                     xr[(size_t)i * (size_t)wd + (size_t)q] = 0.0;
         }
-        if (zr != NULL) rd_sparse_mm_rm2(A, wd, xr, yr, zr);
-        else rd_sparse_mm_rm(A, wd, xr, yr, absval);
+        rd_sparse_mm_rmz(A, wd, xr, yr, zr, absval);
         for (int i0 = 0; i0 < n; i0 += RD_MM_TILE) {
             const int i1 = n - i0 < RD_MM_TILE ? n : i0 + RD_MM_TILE;
             for (int q = 0; q < b; q++) {
