@@ -31,9 +31,6 @@
 #include "pzm.h"
 #include "rd_internal.h"
 
-/* mode_<k>.png for the first PZM_PICTURES modes, with or without --shapes:
- * reduce/src/stage.c's RD_PICTURES */
-enum { PZM_PICTURES = 6 };
 
 static int opt_shapes = 0;
 static int run_started = 0;
@@ -431,9 +428,10 @@ static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
         if (st < 0) goto done;
     }
 
-    /* the pictures of the first modes (the shapes gathered to rank 0) */
+    /* the pictures of the first RD_PICTURES modes, as serial reduce draws
+     * them (the shapes gathered to rank 0) */
     st = pzm_write_pictures(c, &m, dsrc, cols, md->r, md->freq_hz, md->number,
-                            PZM_PICTURES, dir, &npng);
+                            RD_PICTURES, dir, &npng);
     if (st < 0) goto done;
 
     /* ---- rank 0 writes ---- */
@@ -518,20 +516,7 @@ static int mpi_run(pz_ctx *c, const pz_case *cs, const char *outdir,
                              " modes.pvd and Phi_m.petsc)");
     }
     /* the pictures as reduce lists them */
-    if (st == PZ_OK) {
-        pz_ynode *seq = pz_ynode_new_seq(c);
-        st = seq ? pz_ymap_set_at(c, man, "data.mode_view.pictures", seq)
-                 : PZ_ERR_NOMEM;
-        for (int i = 0; i < npng && st == PZ_OK; i++) {
-            char name[64];
-            snprintf(name, sizeof name, "mode_%d.png", md->number[i]);
-            st = pz_yseq_push(c, seq, pz_ynode_new_str(c, name));
-        }
-        if (st == PZ_OK && npng == 0)
-            st = pz_ymap_set_str(c, man, "data.mode_view.pictures_skipped",
-                                 "gnuplot missing or failed (see the"
-                                 " warning)");
-    }
+    if (st == PZ_OK) st = rd_pictures_manifest(c, man, md->number, npng);
     if (st == PZ_OK) st = pz_ymap_set_str(c, man, "data.shapes", opt_shapes
                                           ? "Phi_m.petsc (PETSc binary vectors, rows: dofmap.mtx)"
                                           : "not written (--shapes)");

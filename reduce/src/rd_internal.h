@@ -19,11 +19,21 @@
 #include "core/mm.h"
 #include "core/case.h"
 #include "core/stage.h"
+#include "core/yaml.h"
 #include "reduce/ss.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/* Mode pictures: mode_<k>.png of the first RD_PICTURES modes
+ * (reduce/modeview.h), for piezoshell reduce and piezoshell-mpi. */
+#define RD_PICTURES 6
+/* The manifest's list of them: data.mode_view.pictures, the npng names
+ * mode_<number[i]>.png, and data.mode_view.pictures_skipped when npng is 0
+ * (gnuplot missing or failed).  PZ_ERR_NOMEM (stage.c). */
+int rd_pictures_manifest(pz_ctx *c, pz_ynode *man, const int *number,
+                         int npng);
 
 /* What to change when the model does not fit (core/mem.h). */
 #define RD_MEM_HINT "fewer DOFs (a coarser mesh), fewer modes " \

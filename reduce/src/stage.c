@@ -272,7 +272,22 @@ int rd_damping_opts(pz_ctx *c, const pz_case *cs, int r, int have_dd,
  * modes.vtu, modes.pvd, modes/, mode_<k>.png for the first RD_PICTURES
  * modes; data.mode_view says what was written, or why nothing was (a
  * model without a mesh, such as the synthetic one). */
-enum { RD_PICTURES = 6 };
+int rd_pictures_manifest(pz_ctx *c, pz_ynode *man, const int *number,
+                         int npng)
+{
+    pz_ynode *seq = pz_ynode_new_seq(c);
+    int st = seq ? pz_ymap_set_at(c, man, "data.mode_view.pictures", seq)
+                 : PZ_ERR_NOMEM;
+    for (int i = 0; i < npng && st == PZ_OK; i++) {
+        char name[64];
+        snprintf(name, sizeof name, "mode_%d.png", number[i]);
+        st = pz_yseq_push(c, seq, pz_ynode_new_str(c, name));
+    }
+    if (st == PZ_OK && npng == 0)
+        st = pz_ymap_set_str(c, man, "data.mode_view.pictures_skipped",
+                             "gnuplot missing or failed (see the warning)");
+    return st;
+}
 
 static int rd_stage_modeview(pz_ctx *c, const pz_stage_in *in,
                              pz_stage_writer *w, const rd_modes *md,
@@ -295,22 +310,10 @@ static int rd_stage_modeview(pz_ctx *c, const pz_stage_in *in,
         st = rd_modes_view_write(c, pz_stage_dir(w), mesh, U, md->freq_hz,
                                  md->number, RD_PICTURES, &npng);
     if (st >= 0) {
-        pz_ynode *seq = pz_ynode_new_seq(c);
         int s2 = pz_ymap_set_str(c, man, "data.mode_view.vtu", "modes.vtu");
         if (s2 == PZ_OK) s2 = pz_ymap_set_str(c, man, "data.mode_view.pvd",
                                               "modes.pvd");
-        if (s2 == PZ_OK) s2 = seq ? pz_ymap_set_at(c, man,
-                                    "data.mode_view.pictures", seq)
-                                  : PZ_ERR_NOMEM;
-        for (int i = 0; i < npng && s2 == PZ_OK; i++) {
-            char name[64];
-            snprintf(name, sizeof name, "mode_%d.png", md->number[i]);
-            s2 = pz_yseq_push(c, seq, pz_ynode_new_str(c, name));
-        }
-        if (s2 == PZ_OK && npng == 0)
-            s2 = pz_ymap_set_str(c, man, "data.mode_view.pictures_skipped",
-                                 "gnuplot missing or failed (see the"
-                                 " warning)");
+        if (s2 == PZ_OK) s2 = rd_pictures_manifest(c, man, md->number, npng);
         if (s2 != PZ_OK) st = s2;
     }
     rd_vtu_mesh_free(c, &mesh);

@@ -16,6 +16,19 @@
 #include "core/yaml.h"
 #include "mpi_compare.h"
 
+void mpit_expect_words(const char *cmd, const char *out, const char *words)
+{
+    for (const char *w = words; *w;) {
+        const char *e = strchr(w, '|');
+        size_t len = e ? (size_t)(e - w) : strlen(w);
+        char word[256];
+        snprintf(word, sizeof word, "%.*s", (int)len, w);
+        if (strstr(out, word) == NULL)
+            fail_msg("%s: no '%s' in the output:\n%s", cmd, word, out);
+        w += len + (e ? 1 : 0);
+    }
+}
+
 int mpit_run(const char *cmd, char *out, size_t size)
 {
     char full[8192];

@@ -7,6 +7,9 @@
 
 /* Run a shell command (stdout and stderr into out); the exit code, or -1. */
 int mpit_run(const char *cmd, char *out, size_t size);
+/* Fails the test unless out holds each of the '|'-separated words (cmd
+ * names the run in the message). */
+void mpit_expect_words(const char *cmd, const char *out, const char *words);
 /* "piezoshell fe" + "piezoshell reduce" on case into dir (asserts exit 0). */
 void mpit_seq(const char *casepath, const char *dir, const char *sets);
 /* "mpirun -np np piezoshell-mpi reduce case -o dir [--shapes]" (asserts

@@ -54,15 +54,7 @@ static void run_expect(const char *cmd, int want, const char *words)
     if (rc == 124) fail_msg("%s: hung (killed after 120 s)\n%s", cmd, out_buf);
     if (rc != want) fail_msg("%s: exit %d, want %d\n%s", cmd, rc, want,
                              out_buf);
-    for (const char *w = words; *w;) {
-        const char *e = strchr(w, '|');
-        size_t len = e ? (size_t)(e - w) : strlen(w);
-        char word[256];
-        snprintf(word, sizeof word, "%.*s", (int)len, w);
-        if (strstr(out_buf, word) == NULL)
-            fail_msg("%s: no '%s' in the output:\n%s", cmd, word, out_buf);
-        w += len + (e ? 1 : 0);
-    }
+    mpit_expect_words(cmd, out_buf, words);
 }
 
 /* "mpirun -np 1 --wdir a prog args : -np 1 --wdir b prog args" */

@@ -203,15 +203,7 @@ static void expect_fail(const char *args, const char *dir, const char *words)
              "%s/bin/piezoshell-mpi %s", bin, args);
     rc = mpit_run(cmd, out, sizeof out);
     if (rc != 2) fail_msg("%s: exit %d, want 2\n%s", cmd, rc, out);
-    for (const char *w = words; *w;) {
-        const char *e = strchr(w, '|');
-        size_t len = e ? (size_t)(e - w) : strlen(w);
-        char word[256];
-        snprintf(word, sizeof word, "%.*s", (int)len, w);
-        if (strstr(out, word) == NULL)
-            fail_msg("%s: no '%s' in the message:\n%s", cmd, word, out);
-        w += len + (e ? 1 : 0);
-    }
+    mpit_expect_words(cmd, out, words);
     if (dir != NULL) {
         snprintf(rd, sizeof rd, "%s/reduce", dir);
         assert_int_not_equal(stat(rd, &sb), 0);   /* nothing written */
