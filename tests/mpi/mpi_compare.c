@@ -29,6 +29,24 @@ void mpit_expect_words(const char *cmd, const char *out, const char *words)
     }
 }
 
+void mpit_write_plate_case(const char *path, const char *name,
+                           const char *mesh, int geometry,
+                           const char *reduce)
+{
+    char text[8192];
+    snprintf(text, sizeof text,
+             "name: %s\nmesh: %s\n%s"
+             "materials:\n  al: {type: isotropic, E: 70.0e9, nu: 0.33, "
+             "rho: 2700}\n"
+             "sections:\n  plate: {group: shell, layers: [{material: al, "
+             "thickness: 2.0e-3}], top: {direction: [0, 0, 1]}}\n"
+             "supports:\n  root: {group: clamp, fix: [all]}\n"
+             "reduce: %s\n", name, mesh,
+             geometry ? "geometry: {Lx: 0.30, Ly: 0.20, lc: 0.04}\n" : "",
+             reduce);
+    pz_test_write(path, text);
+}
+
 int mpit_run(const char *cmd, char *out, size_t size)
 {
     char full[8192];

@@ -10,6 +10,12 @@ int mpit_run(const char *cmd, char *out, size_t size);
 /* Fails the test unless out holds each of the '|'-separated words (cmd
  * names the run in the message). */
 void mpit_expect_words(const char *cmd, const char *out, const char *words);
+/* Write a copy of the plate case (meshes/plate) to path: the given name,
+ * mesh path, reduce section ("{modes: 2}"), and the plate's geometry
+ * numbers unless geometry is 0 (a .msh mesh). */
+void mpit_write_plate_case(const char *path, const char *name,
+                           const char *mesh, int geometry,
+                           const char *reduce);
 /* "piezoshell fe" + "piezoshell reduce" on case into dir (asserts exit 0). */
 void mpit_seq(const char *casepath, const char *dir, const char *sets);
 /* "mpirun -np np piezoshell-mpi reduce case -o dir [--shapes]" (asserts

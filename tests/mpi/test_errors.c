@@ -113,22 +113,15 @@ static void test_rank1_piece(void **state)
 static void test_rank1_case(void **state)
 {
     const char *d = pz_test_tmpdir("mpi_err_case");
-    char a[1024], b[1024], cs[2048], text[8192], args[256], cmd[16384];
+    char a[1024], b[1024], cs[2048], args[256], cmd[16384];
     (void)state;
     snprintf(a, sizeof a, "%s/a", d);
     snprintf(b, sizeof b, "%s/b", d);
     assert_int_equal(mkdir(a, 0777), 0);
     assert_int_equal(mkdir(b, 0777), 0);
     snprintf(cs, sizeof cs, "%s/case.yaml", a);
-    snprintf(text, sizeof text, "name: one\nmesh: %s\n"
-             "geometry: {Lx: 0.30, Ly: 0.20, lc: 0.04}\n"
-             "materials:\n  al: {type: isotropic, E: 70.0e9, nu: 0.33, "
-             "rho: 2700}\n"
-             "sections:\n  plate: {group: shell, layers: [{material: al, "
-             "thickness: 2.0e-3}], top: {direction: [0, 0, 1]}}\n"
-             "supports:\n  root: {group: clamp, fix: [all]}\n"
-             "reduce: {modes: 2}\n", pz_test_src("meshes/plate/plate.geo"));
-    pz_test_write(cs, text);
+    mpit_write_plate_case(cs, "one", pz_test_src("meshes/plate/plate.geo"), 1,
+                          "{modes: 2}");
     snprintf(args, sizeof args, "reduce case.yaml -o out -q");
     mpmd(cmd, sizeof cmd, a, b, args);
     run_expect(cmd, 2, "piezoshell-mpi: error:|case.yaml|(rank 1 of 2)");
@@ -140,20 +133,13 @@ static void test_rank0_mesh(void **state)
 {
     const char *d = pz_test_tmpdir("mpi_err_mesh");
     const char *bin = getenv("PZ_BINARY_DIR");
-    char cs[4096], msh[4096], text[8192], cmd[16384];
+    char cs[4096], msh[4096], cmd[16384];
     (void)state;
     snprintf(msh, sizeof msh, "%s/broken.msh", d);
     pz_test_write(msh, "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\n"
                   "this is not a node block\n");
     snprintf(cs, sizeof cs, "%s/case.yaml", d);
-    snprintf(text, sizeof text, "name: m\nmesh: broken.msh\n"
-             "materials:\n  al: {type: isotropic, E: 70.0e9, nu: 0.33, "
-             "rho: 2700}\n"
-             "sections:\n  plate: {group: shell, layers: [{material: al, "
-             "thickness: 2.0e-3}], top: {direction: [0, 0, 1]}}\n"
-             "supports:\n  root: {group: clamp, fix: [all]}\n"
-             "reduce: {modes: 2}\n");
-    pz_test_write(cs, text);
+    mpit_write_plate_case(cs, "m", "broken.msh", 0, "{modes: 2}");
     snprintf(cmd, sizeof cmd, "mpirun --oversubscribe -np 2 "
              "%s/bin/piezoshell-mpi reduce %s -o %s/out -q", bin, cs, d);
     run_expect(cmd, 2, "piezoshell-mpi: error:|broken.msh");

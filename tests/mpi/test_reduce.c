@@ -172,24 +172,6 @@ static void test_pictures(void **state)
     print_message("plate: %d mode pictures (2 ranks, no --shapes)\n", n);
 }
 
-/* a copy of the plate case with its mesh path absolute and the given
- * reduce section */
-static void write_case(const char *path, const char *mesh,
-                       const char *reduce)
-{
-    char text[8192];
-    snprintf(text, sizeof text,
-             "name: bad\nmesh: %s\n"
-             "geometry: {Lx: 0.30, Ly: 0.20, lc: 0.04}\n"
-             "materials:\n  al: {type: isotropic, E: 70.0e9, nu: 0.33, "
-             "rho: 2700}\n"
-             "sections:\n  plate: {group: shell, layers: [{material: al, "
-             "thickness: 2.0e-3}], top: {direction: [0, 0, 1]}}\n"
-             "supports:\n  root: {group: clamp, fix: [all]}\n"
-             "reduce: %s\n", mesh, reduce);
-    pz_test_write(path, text);
-}
-
 static void expect_fail(const char *args, const char *dir, const char *words)
 {
     char cmd[8192], out[1 << 14];
@@ -219,22 +201,22 @@ static void test_bad_input(void **state)
     snprintf(out, sizeof out, "%s/out", d);
     /* a mesh that does not exist: the case line named */
     snprintf(cs, sizeof cs, "%s/nomesh.yaml", d);
-    write_case(cs, "nothere.msh", "{modes: 2}");
+    mpit_write_plate_case(cs, "bad", "nothere.msh", 1, "{modes: 2}");
     snprintf(args, sizeof args, "reduce %s -o %s", cs, out);
     expect_fail(args, out, "nomesh.yaml:2|mesh: cannot read|nothere.msh");
     /* a band that holds no mode (the plate's first is near 19 Hz) */
     snprintf(cs, sizeof cs, "%s/band.yaml", d);
-    write_case(cs, geo, "{fmax: 1.0}");
+    mpit_write_plate_case(cs, "bad", geo, 1, "{fmax: 1.0}");
     snprintf(args, sizeof args, "reduce %s -o %s", cs, out);
     expect_fail(args, out, "band.yaml:|reduce.fmax|holds no mode");
     /* an unknown key of the reduce section */
     snprintf(cs, sizeof cs, "%s/key.yaml", d);
-    write_case(cs, geo, "{mods: 3}");
+    mpit_write_plate_case(cs, "bad", geo, 1, "{mods: 3}");
     snprintf(args, sizeof args, "reduce %s -o %s", cs, out);
     expect_fail(args, out, "key.yaml:|mods|modes");
     /* more modes than DOFs */
     snprintf(cs, sizeof cs, "%s/many.yaml", d);
-    write_case(cs, geo, "{modes: 100000}");
+    mpit_write_plate_case(cs, "bad", geo, 1, "{modes: 100000}");
     snprintf(args, sizeof args, "reduce %s -o %s", cs, out);
     expect_fail(args, out, "many.yaml:|asks for 100000 modes");
     /* the command line */
