@@ -120,7 +120,7 @@ static int rd_block_apply(rd_block_ws *w, const double *X, double *Y, int p)
         for (int c = 0; c < p; c++) z[c] = w->t1[(size_t)c * (size_t)n + (size_t)k];
     }
     t = rd_block_now();
-    rd_sparse_mm_rm(M, p, zr, yr, 0);                 /* yr = (M z)'        */
+    rd_sparse_mm_rm(M, p, zr, yr);                    /* yr = (M z)'        */
     for (int k = 0; k < n; k++) {                     /* t1 = P (M z)       */
         const double *y = yr + (size_t)(perm != NULL ? perm[k] : k) * (size_t)p;
         for (int c = 0; c < p; c++) w->t1[(size_t)c * (size_t)n + (size_t)k] = y[c];

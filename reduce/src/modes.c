@@ -155,14 +155,13 @@ done:
     return st;
 }
 
-/* New n x (a->n + b->n) matrix [a b] (a may be NULL). */
+/* New n x (a->n + b->n) matrix [a b]. */
 static int rd_hcat(pz_ctx *c, const pz_mat *a, const pz_mat *b, pz_mat **out)
 {
-    int na = a ? a->n : 0, st;
-    st = pz_mat_new(c, b->m, na + b->n, out);
+    int st = pz_mat_new(c, b->m, a->n + b->n, out);
     if (st != PZ_OK) return st;
-    if (na > 0) memcpy((*out)->x, a->x, (size_t)a->m * (size_t)na * sizeof(double));
-    memcpy((*out)->x + (size_t)b->m * (size_t)na, b->x,
+    memcpy((*out)->x, a->x, (size_t)a->m * (size_t)a->n * sizeof(double));
+    memcpy((*out)->x + (size_t)b->m * (size_t)a->n, b->x,
            (size_t)b->m * (size_t)b->n * sizeof(double));
     return PZ_OK;
 }

@@ -51,16 +51,15 @@ void rd_sparse_free(pz_ctx *c, pz_sparse **A);
 /* y = A x for a symmetric lower CSC (the mirrored upper part included), or
  * a general one.  x: n, y: m (overwritten). */
 void rd_sparse_mv(const pz_sparse *A, const double *x, double *y);
-/* Y = A X (or |A| |X| when absval) for b vectors stored row-major
- * (interleaved: X[i b + c] is entry i of vector c), one pass over A;
- * A symmetric lower CSC or general, m x n; X: n x b, Y: m x b (overwritten). */
-void rd_sparse_mm_rm(const pz_sparse *A, int b, const double *X, double *Y,
-                     int absval);
+/* Y = A X for b vectors stored row-major (interleaved: X[i b + c] is
+ * entry i of vector c), one pass over A; A symmetric lower CSC or general,
+ * m x n; X: n x b, Y: m x b (overwritten). */
+void rd_sparse_mm_rm(const pz_sparse *A, int b, const double *X, double *Y);
 /* The width (>= b) at which rd_sparse_mm_rm has a vectorized kernel: 4, 8,
  * 16, 24 or 32 for b up to 32, else b. */
 int rd_sparse_mm_width(int b);
-/* Y = A X and Z = |A| |X| for k column-major vectors (either NULL: not
- * computed; both: in one pass over A): column q of Y, Z (n x k,
+/* Y = A X and, Z not NULL, Z = |A| |X| in the same pass over A, for k
+ * column-major vectors: column q of Y, Z (n x k,
  * overwritten) from column cols[q] of X (cols NULL: column q), A square,
  * through the row-major kernels in chunks of RD_MM_CHUNK columns
  * (workspace 2 or 3 n RD_MM_CHUNK doubles).  PZ_ERR_NOMEM. */

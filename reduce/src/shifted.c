@@ -110,7 +110,7 @@ done:
  * of modes.c: one sweep over A and X for both). */
 #define RD_MM_RM_KERNEL(NAME, B, WZ)                                         \
     static void NAME(const pz_sparse *A, const double *restrict X,           \
-                     double *restrict Y, double *restrict Z, int absval)     \
+                     double *restrict Y, double *restrict Z)                 \
     {                                                                        \
         for (int j = 0; j < A->n; j++) {                                     \
             const double *restrict xj = X + (size_t)j * (B);                 \
@@ -118,7 +118,7 @@ done:
             for (int c = 0; c < (B); c++) acc[c] = acz[c] = 0.0;             \
             for (int64_t q = A->p[j]; q < A->p[j + 1]; q++) {                \
                 const int64_t i = A->i[q];                                   \
-                const double va = fabs(A->x[q]), v = absval ? va : A->x[q];  \
+                const double v = A->x[q], va = fabs(v);                      \
                 double *restrict yi = Y + (size_t)i * (B);                   \
                 const double *restrict xi = X + (size_t)i * (B);             \
                 for (int c = 0; c < (B); c++) yi[c] += v * xj[c];            \
@@ -155,25 +155,25 @@ int rd_sparse_mm_width(int b)
          : b <= 32 ? 32 : b;
 }
 
-/* Y = A X (|A| X with absval) and, Z not NULL, Z = |A| |X|: row-major n x
+/* Y = A X and, Z not NULL, Z = |A| |X|: row-major n x
  * b, through the fixed-width kernels or, for other widths, a run-time
  * loop. */
 static void rd_sparse_mm_rmz(const pz_sparse *A, int b, const double *X,
-                             double *Y, double *Z, int absval)
+                             double *Y, double *Z)
 {
     memset(Y, 0, (size_t)A->m * (size_t)b * sizeof *Y);
     if (Z != NULL) memset(Z, 0, (size_t)A->m * (size_t)b * sizeof *Z);
     switch (Z != NULL ? -b : b) {
-    case 4: rd_mm_rm4(A, X, Y, Z, absval); return;
-    case 8: rd_mm_rm8(A, X, Y, Z, absval); return;
-    case 16: rd_mm_rm16(A, X, Y, Z, absval); return;
-    case 24: rd_mm_rm24(A, X, Y, Z, absval); return;
-    case 32: rd_mm_rm32(A, X, Y, Z, absval); return;
-    case -4: rd_mm_rmz4(A, X, Y, Z, absval); return;
-    case -8: rd_mm_rmz8(A, X, Y, Z, absval); return;
-    case -16: rd_mm_rmz16(A, X, Y, Z, absval); return;
-    case -24: rd_mm_rmz24(A, X, Y, Z, absval); return;
-    case -32: rd_mm_rmz32(A, X, Y, Z, absval); return;
+    case 4: rd_mm_rm4(A, X, Y, Z); return;
+    case 8: rd_mm_rm8(A, X, Y, Z); return;
+    case 16: rd_mm_rm16(A, X, Y, Z); return;
+    case 24: rd_mm_rm24(A, X, Y, Z); return;
+    case 32: rd_mm_rm32(A, X, Y, Z); return;
+    case -4: rd_mm_rmz4(A, X, Y, Z); return;
+    case -8: rd_mm_rmz8(A, X, Y, Z); return;
+    case -16: rd_mm_rmz16(A, X, Y, Z); return;
+    case -24: rd_mm_rmz24(A, X, Y, Z); return;
+    case -32: rd_mm_rmz32(A, X, Y, Z); return;
     default: break;
     }
     for (int j = 0; j < A->n; j++) {
@@ -182,7 +182,7 @@ static void rd_sparse_mm_rmz(const pz_sparse *A, int b, const double *X,
         double *zj = Z != NULL ? Z + (size_t)j * (size_t)b : NULL;
         for (int64_t q = A->p[j]; q < A->p[j + 1]; q++) {
             const int64_t i = A->i[q];
-            const double va = fabs(A->x[q]), v = absval ? va : A->x[q];
+            const double v = A->x[q], va = fabs(v);
             double *yi = Y + (size_t)i * (size_t)b;
             const double *xi = X + (size_t)i * (size_t)b;
             for (int c = 0; c < b; c++) yi[c] += v * xj[c];
@@ -199,10 +199,9 @@ static void rd_sparse_mm_rmz(const pz_sparse *A, int b, const double *X,
     }
 }
 
-void rd_sparse_mm_rm(const pz_sparse *A, int b, const double *X, double *Y,
-                     int absval)
+void rd_sparse_mm_rm(const pz_sparse *A, int b, const double *X, double *Y)
 {
-    rd_sparse_mm_rmz(A, b, X, Y, NULL, absval);
+    rd_sparse_mm_rmz(A, b, X, Y, NULL);
 }
 
 #define RD_MM_TILE 256    /* rows per tile of the transposes below         */
@@ -216,9 +215,9 @@ int rd_sparse_mm(pz_ctx *c, const pz_sparse *A, int k, const double *X,
     if (k <= 0) return PZ_OK;
     xr = (double *)pz_malloc(c, (size_t)n * (size_t)wmax, sizeof *xr);
     yr = (double *)pz_malloc(c, (size_t)n * (size_t)wmax, sizeof *yr);
-    if (Y != NULL && Z != NULL)
+    if (Z != NULL)
         zr = (double *)pz_malloc(c, (size_t)n * (size_t)wmax, sizeof *zr);
-    if (xr == NULL || yr == NULL || (Y != NULL && Z != NULL && zr == NULL)) {
+    if (xr == NULL || yr == NULL || (Z != NULL && zr == NULL)) {
         pz_free(c, xr);
         pz_free(c, yr);
         pz_free(c, zr);
@@ -227,7 +226,6 @@ int rd_sparse_mm(pz_ctx *c, const pz_sparse *A, int k, const double *X,
     for (int c0 = 0; c0 < k; c0 += nb) {
         /* b vectors, padded with zeros to a width the kernels have */
         const int b = k - c0 < nb ? k - c0 : nb, wd = rd_sparse_mm_width(b);
-        const int absval = Y == NULL;    /* only |A| |X|: |X| transposed */
         /* the transposes go by tiles of RD_MM_TILE rows, so that the rows
          * of the row-major block stay in cache while its b columns are
          * filled (column by column over all n rows, every store touched
@@ -238,18 +236,17 @@ int rd_sparse_mm(pz_ctx *c, const pz_sparse *A, int k, const double *X,
                 const double *x = X + (size_t)(cols != NULL ? cols[c0 + q]
                                                             : c0 + q) * (size_t)n;
                 for (int i = i0; i < i1; i++)
-                    xr[(size_t)i * (size_t)wd + (size_t)q] =
-                        absval ? fabs(x[i]) : x[i];
+                    xr[(size_t)i * (size_t)wd + (size_t)q] = x[i];
             }
             for (int q = b; q < wd; q++)
                 for (int i = i0; i < i1; i++)
                     xr[(size_t)i * (size_t)wd + (size_t)q] = 0.0;
         }
-        rd_sparse_mm_rmz(A, wd, xr, yr, zr, absval);
+        rd_sparse_mm_rmz(A, wd, xr, yr, zr);
         for (int i0 = 0; i0 < n; i0 += RD_MM_TILE) {
             const int i1 = n - i0 < RD_MM_TILE ? n : i0 + RD_MM_TILE;
             for (int q = 0; q < b; q++) {
-                double *y = (Y != NULL ? Y : Z) + (size_t)(c0 + q) * (size_t)n;
+                double *y = Y + (size_t)(c0 + q) * (size_t)n;
                 for (int i = i0; i < i1; i++)
                     y[i] = yr[(size_t)i * (size_t)wd + (size_t)q];
                 if (zr != NULL) {

@@ -3,8 +3,8 @@
  * reduce/src/factor.c; declared in reduce/src/rd_internal.h).
  *
  * Oracles are dense computations of the same quantities:
- *   - rd_sparse_mm: Y = A X and Z = |A| |X| (alone or together, in one
- *     pass) for widths 1 to 50, across the kernels' fixed widths 4, 8, 16,
+ *   - rd_sparse_mm: Y = A X, alone or with Z = |A| |X| in the same pass,
+ *     for widths 1 to 50, across the kernels' fixed widths 4, 8, 16,
  *     24, 32 (with zero padding in between) and the chunks of RD_MM_CHUNK,
  *     with and without a column selection, against the dense products of
  *     the full matrix L + L' - diag(L) (sums of at most ~30 terms each:
@@ -96,15 +96,13 @@ static void test_sparse_mm(void **state)
         double *Y = malloc((size_t)n * (size_t)k * sizeof *Y);
         double *Z = malloc((size_t)n * (size_t)k * sizeof *Z);
         double *Y1 = malloc((size_t)n * (size_t)k * sizeof *Y1);
-        double *Z1 = malloc((size_t)n * (size_t)k * sizeof *Z1);
         int *cols = malloc((size_t)k * sizeof *cols);
-        assert_true(Y && Z && Y1 && Z1 && cols);
+        assert_true(Y && Z && Y1 && cols);
         for (int q = 0; q < k; q++) cols[q] = (7 * q + 3) % kx;  /* a selection */
         for (int sel = 0; sel < 2; sel++) {
             const int *cs = sel ? cols : NULL;
             assert_int_equal(rd_sparse_mm(c, A, k, X, cs, Y, Z), PZ_OK);
             assert_int_equal(rd_sparse_mm(c, A, k, X, cs, Y1, NULL), PZ_OK);
-            assert_int_equal(rd_sparse_mm(c, A, k, X, cs, NULL, Z1), PZ_OK);
             for (int q = 0; q < k; q++) {
                 const double *x = X + (size_t)(cs ? cs[q] : q) * (size_t)n;
                 for (int i = 0; i < n; i++) {
@@ -118,7 +116,6 @@ static void test_sparse_mm(void **state)
                     assert_true(fabs(Y[at] - y) <= 1e-13 * z);
                     assert_true(fabs(Y1[at] - y) <= 1e-13 * z);
                     assert_true(fabs(Z[at] - z) <= 1e-13 * z);
-                    assert_true(fabs(Z1[at] - z) <= 1e-13 * z);
                 }
             }
         }
@@ -126,7 +123,6 @@ static void test_sparse_mm(void **state)
         free(Y);
         free(Z);
         free(Y1);
-        free(Z1);
         free(cols);
     }
     free(D);
