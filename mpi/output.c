@@ -499,23 +499,6 @@ done:
     return st;
 }
 
-/* move from/name to to/name (rank 0's files); a missing one is skipped
- * when optional */
-static int move_file(pz_ctx *c, const char *from, const char *to,
-                     const char *name, int optional)
-{
-    int st = PZ_OK;
-    char *a = pz_asprintf(c, "%s/%s", from, name);
-    char *b = pz_asprintf(c, "%s/%s", to, name);
-    if (a == NULL || b == NULL) st = PZ_ERR_NOMEM;
-    else if (rename(a, b) != 0 && !(optional && errno == ENOENT))
-        st = PZ_ERROR(c, PZ_ERR_IO, "%s: cannot move to %s: %s", a, b,
-                      strerror(errno));
-    pz_free(c, a);
-    pz_free(c, b);
-    return st;
-}
-
 int pzm_write_pictures(pz_ctx *c, pzm_model *m, const pzm_modes *p,
                        const int *cols, int ncols, const double *freq_hz,
                        const int *number, int npic, const char *dir,
@@ -527,7 +510,6 @@ int pzm_write_pictures(pz_ctx *c, pzm_model *m, const pzm_modes *p,
     VecScatter sc = NULL;
     pz_mat *U = NULL;
     rd_vtu_mesh *v = NULL;
-    char *scratch = NULL, *modes = NULL, name[64];
     const PetscScalar *x;
 
     *npng = 0;
@@ -563,38 +545,9 @@ int pzm_write_pictures(pz_ctx *c, pzm_model *m, const pzm_modes *p,
     for (int q = 0; q < mesh->nnode; q++) node[q] = q;
     st = piece_mesh(c, m, elem, ne, node, mesh->nnode, node, &v);
     if (st != PZ_OK) goto done;
-    /* reduce's renderer into a scratch folder (it also writes modes.vtu,
-     * modes/mode_<k>.vtu and modes.pvd of these few modes, which the
-     * pieces replace here); the pictures, their data and script are moved
-     * to where reduce leaves them */
-    scratch = pz_asprintf(c, "%s/pictures.tmp", dir);
-    modes = pz_asprintf(c, "%s/modes", dir);
-    if (scratch == NULL || modes == NULL) { st = PZ_ERR_NOMEM; goto done; }
-    st = pz_rmtree(c, scratch);
-    if (st == PZ_OK) st = pz_mkdirs(c, scratch);
-    if (st == PZ_OK) st = pz_mkdirs(c, modes);
-    if (st == PZ_OK)
-        st = rd_modes_view_write(c, scratch, v, U, freq_hz, number, npic,
-                                 npng);
-    if (st < 0) goto done;
-    {
-        int s2 = PZ_OK;
-        char sm[4096];
-        snprintf(sm, sizeof sm, "%s/modes", scratch);
-        for (int i = 0; i < *npng && s2 == PZ_OK; i++) {
-            snprintf(name, sizeof name, "mode_%d.png", number[i]);
-            s2 = move_file(c, scratch, dir, name, 0);
-        }
-        for (int i = 0; i < npic && s2 == PZ_OK; i++) {
-            snprintf(name, sizeof name, "mode_%d.dat", number[i]);
-            s2 = move_file(c, sm, modes, name, 1);
-        }
-        if (s2 == PZ_OK) s2 = move_file(c, sm, modes, "mesh.dat", 1);
-        if (s2 == PZ_OK) s2 = move_file(c, sm, modes, "modes.gp", 1);
-        if (s2 == PZ_OK) s2 = move_file(c, sm, modes, "gnuplot.log", 1);
-        if (s2 == PZ_OK) s2 = pz_rmtree(c, scratch);
-        if (s2 != PZ_OK) st = s2;
-    }
+    /* reduce's renderer: the pictures into dir, their data and script
+     * into dir/modes/, where serial reduce leaves them */
+    st = rd_modes_pictures_write(c, dir, v, U, freq_hz, number, npic, npng);
 done:
     st = pzm_agree(c, st);
     VecScatterDestroy(&sc);
@@ -603,7 +556,5 @@ done:
     rd_vtu_mesh_free(c, &v);
     pz_free(c, elem);
     pz_free(c, node);
-    pz_free(c, scratch);
-    pz_free(c, modes);
     return st;
 }

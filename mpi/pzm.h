@@ -160,7 +160,7 @@ int pzm_write_modes_vtk(pz_ctx *c, pzm_model *m, const pzm_modes *p,
 /* The pictures mode_<k>.png of the first min(npic, ncols) kept pairs, as
  * `piezoshell reduce` draws them: those shapes alone are gathered to rank
  * 0 (VecScatterCreateToZero, one vector at a time), which draws them on
- * the whole mesh with reduce's renderer (rd_modes_view_write, gnuplot)
+ * the whole mesh with reduce's renderer (rd_modes_pictures_write, gnuplot)
  * and leaves mode_<k>.png in dir, their data and script in dir/modes/
  * (mesh.dat, mode_<k>.dat, modes.gp).  *npng: pictures drawn (rank 0).
  * Returns PZ_WARNING on rank 0 (warning recorded, no pictures) when

@@ -598,58 +598,25 @@ int rd_modes_pvtu_write(pz_ctx *c, const char *path, const rd_vtu_mesh *m,
     return rd_fclose(c, path, f, st);
 }
 
-int rd_modes_view_write(pz_ctx *c, const char *dir, const rd_vtu_mesh *m,
-                        const pz_mat *U, const double *freq_hz,
-                        const int *number, int npng, int *npng_done)
+int rd_modes_pictures_write(pz_ctx *c, const char *dir, const rd_vtu_mesh *m,
+                            const pz_mat *U, const double *freq_hz,
+                            const int *number, int npng, int *npng_done)
 {
     int st = PZ_OK, r = U->n, rc;
-    char *path = NULL, **names = NULL;
-    double *scale = NULL, diag = 0, lo[3], hi[3];
+    char *path = NULL;
+    double diag = 0, lo[3], hi[3];
     FILE *f = NULL;
 
     if (npng_done) *npng_done = 0;
     if (U->m != 3 * m->nnode || r < 1)
         return PZ_ERROR(c, PZ_ERR_INTERNAL, "modes view: U is %d x %d for %d"
                         " points", U->m, U->n, m->nnode);
-    names = (char **)pz_calloc(c, (size_t)r, sizeof *names);
-    scale = (double *)pz_malloc(c, (size_t)r, sizeof *scale);
-    if (names == NULL || scale == NULL) { st = PZ_ERR_NOMEM; goto done; }
-    for (int i = 0; i < r; i++) {
-        names[i] = pz_asprintf(c, "mode_%d", number[i]);
-        if (names[i] == NULL) { st = PZ_ERR_NOMEM; goto done; }
-        scale[i] = 1.0;
-    }
-    /* modes.vtu: every mode, mass-normalized */
-    path = pz_asprintf(c, "%s/modes.vtu", dir);
-    if (path == NULL) { st = PZ_ERR_NOMEM; goto done; }
-    st = rd_modes_vtu_write(c, path, m, U, 0, r, (const char *const *)names, scale,
-                      freq_hz, number);
-    PZ_FREE(c, &path);
-    if (st != PZ_OK) goto done;
-    /* modes/mode_<k>.vtu: "displacement", largest translation 1 */
+    if (npng <= 0) return PZ_OK;
     path = pz_asprintf(c, "%s/modes", dir);
-    if (path == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    if (path == NULL) return PZ_ERR_NOMEM;
     st = pz_mkdirs(c, path);
     PZ_FREE(c, &path);
-    if (st != PZ_OK) goto done;
-    for (int i = 0; i < r && st == PZ_OK; i++) {
-        const char *disp = "displacement";
-        double mx = rd_modes_umax(U, i), s1 = mx > 0 ? 1.0 / mx : 1.0;
-        path = pz_asprintf(c, "%s/modes/mode_%d.vtu", dir, number[i]);
-        if (path == NULL) { st = PZ_ERR_NOMEM; goto done; }
-        st = rd_modes_vtu_write(c, path, m, U, i, i + 1, &disp, &s1, freq_hz,
-                          number);
-        PZ_FREE(c, &path);
-    }
-    if (st != PZ_OK) goto done;
-    /* modes.pvd */
-    path = pz_asprintf(c, "%s/modes.pvd", dir);
-    if (path == NULL) { st = PZ_ERR_NOMEM; goto done; }
-    st = rd_modes_pvd_write(c, path, r, number, "vtu");
-    PZ_FREE(c, &path);
-    if (st != PZ_OK || npng <= 0) goto done;
-
-    /* pictures */
+    if (st != PZ_OK) return st;
     if (npng > r) npng = r;
     for (int d = 0; d < 3; d++) lo[d] = hi[d] = m->xyz[d];
     for (int p = 0; p < m->nnode; p++)
@@ -726,6 +693,62 @@ int rd_modes_view_write(pz_ctx *c, const char *dir, const rd_vtu_mesh *m,
     if (npng_done) *npng_done = npng;
 done:
     if (f) fclose(f);
+    pz_free(c, path);
+    return st;
+}
+
+int rd_modes_view_write(pz_ctx *c, const char *dir, const rd_vtu_mesh *m,
+                        const pz_mat *U, const double *freq_hz,
+                        const int *number, int npng, int *npng_done)
+{
+    int st = PZ_OK, r = U->n;
+    char *path = NULL, **names = NULL;
+    double *scale = NULL;
+
+    if (npng_done) *npng_done = 0;
+    if (U->m != 3 * m->nnode || r < 1)
+        return PZ_ERROR(c, PZ_ERR_INTERNAL, "modes view: U is %d x %d for %d"
+                        " points", U->m, U->n, m->nnode);
+    names = (char **)pz_calloc(c, (size_t)r, sizeof *names);
+    scale = (double *)pz_malloc(c, (size_t)r, sizeof *scale);
+    if (names == NULL || scale == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    for (int i = 0; i < r; i++) {
+        names[i] = pz_asprintf(c, "mode_%d", number[i]);
+        if (names[i] == NULL) { st = PZ_ERR_NOMEM; goto done; }
+        scale[i] = 1.0;
+    }
+    /* modes.vtu: every mode, mass-normalized */
+    path = pz_asprintf(c, "%s/modes.vtu", dir);
+    if (path == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    st = rd_modes_vtu_write(c, path, m, U, 0, r, (const char *const *)names, scale,
+                      freq_hz, number);
+    PZ_FREE(c, &path);
+    if (st != PZ_OK) goto done;
+    /* modes/mode_<k>.vtu: "displacement", largest translation 1 */
+    path = pz_asprintf(c, "%s/modes", dir);
+    if (path == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    st = pz_mkdirs(c, path);
+    PZ_FREE(c, &path);
+    if (st != PZ_OK) goto done;
+    for (int i = 0; i < r && st == PZ_OK; i++) {
+        const char *disp = "displacement";
+        double mx = rd_modes_umax(U, i), s1 = mx > 0 ? 1.0 / mx : 1.0;
+        path = pz_asprintf(c, "%s/modes/mode_%d.vtu", dir, number[i]);
+        if (path == NULL) { st = PZ_ERR_NOMEM; goto done; }
+        st = rd_modes_vtu_write(c, path, m, U, i, i + 1, &disp, &s1, freq_hz,
+                          number);
+        PZ_FREE(c, &path);
+    }
+    if (st != PZ_OK) goto done;
+    /* modes.pvd */
+    path = pz_asprintf(c, "%s/modes.pvd", dir);
+    if (path == NULL) { st = PZ_ERR_NOMEM; goto done; }
+    st = rd_modes_pvd_write(c, path, r, number, "vtu");
+    PZ_FREE(c, &path);
+    if (st != PZ_OK || npng <= 0) goto done;
+    st = rd_modes_pictures_write(c, dir, m, U, freq_hz, number, npng,
+                                 npng_done);
+done:
     pz_free(c, path);
     for (int i = 0; names && i < r; i++) pz_free(c, names[i]);
     pz_free(c, names);

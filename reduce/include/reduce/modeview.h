@@ -87,6 +87,13 @@ int rd_modes_on_mesh(pz_ctx *c, const rd_vtu_mesh *m, const pz_mat *dofmap,
 int rd_modes_view_write(pz_ctx *c, const char *dir, const rd_vtu_mesh *m,
                         const pz_mat *U, const double *freq_hz,
                         const int *number, int npng, int *npng_done);
+/* The pictures alone (what rd_modes_view_write adds after the VTK files):
+ * mode_<k>.png of the first min(npng, r) modes of U into dir, their data
+ * and gnuplot script into dir/modes/ (made when missing).  The same
+ * returns, PZ_WARNING when gnuplot is missing or fails. */
+int rd_modes_pictures_write(pz_ctx *c, const char *dir, const rd_vtu_mesh *m,
+                            const pz_mat *U, const double *freq_hz,
+                            const int *number, int npng, int *npng_done);
 
 /* The pieces of rd_modes_view_write, for a writer of VTK's parallel
  * format (piezoshell-mpi, docs/mpi.md):
