@@ -498,29 +498,69 @@ int rd_modes_vtu_write(pz_ctx *c, const char *path, const rd_vtu_mesh *m,
     return rd_fclose(c, path, f, st);
 }
 
-/* Edges of every cell as closed polylines, points x + s u(:, i) (i < 0:
- * undeformed), 4th column |u| / umax; blank line between cells. */
+/* The mesh's edges, each once: keys a nnode + b (a < b, point indices),
+ * sorted, into *e (*ne of them); the cells are polygons (triangles and
+ * quads), their edges between consecutive points. */
+static int rd_key_cmp(const void *x, const void *y)
+{
+    uint64_t a = *(const uint64_t *)x, b = *(const uint64_t *)y;
+    return a < b ? -1 : a > b;
+}
+
+static int rd_mesh_edges(pz_ctx *c, const rd_vtu_mesh *m, uint64_t **e,
+                         size_t *ne)
+{
+    size_t n = 0, u = 0;
+    uint64_t *k = (uint64_t *)pz_malloc(c, (size_t)m->off[m->ncell] + 1,
+                                        sizeof *k);
+    if (k == NULL) return PZ_ERR_NOMEM;
+    for (int q = 0; q < m->ncell; q++)
+        for (int64_t j = m->off[q]; j < m->off[q + 1]; j++) {
+            uint64_t a = (uint64_t)m->conn[j];
+            uint64_t b = (uint64_t)m->conn[j + 1 < m->off[q + 1] ? j + 1
+                                                                  : m->off[q]];
+            if (a == b) continue;
+            k[n++] = a < b ? a * (uint64_t)m->nnode + b
+                           : b * (uint64_t)m->nnode + a;
+        }
+    qsort(k, n, sizeof *k, rd_key_cmp);
+    for (size_t j = 0; j < n; j++)
+        if (u == 0 || k[j] != k[u - 1]) k[u++] = k[j];
+    *e = k;
+    *ne = u;
+    return PZ_OK;
+}
+
+/* Edges as gnuplot vectors, one line each: x y z of the first end, dx dy
+ * dz to the second, points x + s u(:, i) (i < 0: undeformed), 7th column
+ * the mean |u| / umax of the ends.  One record per edge, not one data
+ * block per cell: gnuplot gives every block an array of its own (about
+ * 7 KB per cell and file plotted, measured; 3.9 GB for a 2.2e6-DOF
+ * funnel), a record costs it one point. */
 static int rd_write_edges(pz_ctx *c, const char *path, const rd_vtu_mesh *m,
-                          const pz_mat *U, int i, double s, double umax)
+                          const uint64_t *e, size_t ne, const pz_mat *U,
+                          int i, double s, double umax)
 {
     FILE *f;
     int st = rd_fopen(c, path, &f);
     if (st != PZ_OK) return st;
-    fprintf(f, "# x y z [m] (deformed: x + %.6g u), |u| / max |u|; one closed"
-            " polyline per cell (blocks apart by two blank lines)\n", s);
-    for (int k = 0; k < m->ncell; k++) {
-        for (int64_t j = m->off[k]; j <= m->off[k + 1]; j++) {
-            int64_t p = m->conn[j < m->off[k + 1] ? j : m->off[k]];
-            double x[3], a = 0;
+    fprintf(f, "# x y z [m], dx dy dz [m] to the edge's other end (deformed: "
+            "x + %.6g u), mean |u| / max |u| of its ends; one edge a line\n",
+            s);
+    for (size_t j = 0; j < ne; j++) {
+        int64_t p[2] = { (int64_t)(e[j] / (uint64_t)m->nnode),
+                         (int64_t)(e[j] % (uint64_t)m->nnode) };
+        double x[2][3], a[2] = { 0, 0 };
+        for (int t = 0; t < 2; t++)
             for (int d = 0; d < 3; d++) {
-                double u = i >= 0 ? PZ_AT(U, 3 * p + d, i) : 0.0;
-                x[d] = m->xyz[3 * p + d] + s * u;
-                a += u * u;
+                double v = i >= 0 ? PZ_AT(U, 3 * p[t] + d, i) : 0.0;
+                x[t][d] = m->xyz[3 * p[t] + d] + s * v;
+                a[t] += v * v;
             }
-            fprintf(f, "%.9g %.9g %.9g %.4f\n", x[0], x[1], x[2],
-                    umax > 0 ? sqrt(a) / umax : 0.0);
-        }
-        fputs("\n\n", f);          /* a new data block: no grid lines */
+        fprintf(f, "%.9g %.9g %.9g %.9g %.9g %.9g %.4f\n", x[0][0], x[0][1],
+                x[0][2], x[1][0] - x[0][0], x[1][1] - x[0][1],
+                x[1][2] - x[0][2],
+                umax > 0 ? 0.5 * (sqrt(a[0]) + sqrt(a[1])) / umax : 0.0);
     }
     return rd_fclose(c, path, f, st);
 }
@@ -606,6 +646,8 @@ int rd_modes_pictures_write(pz_ctx *c, const char *dir, const rd_vtu_mesh *m,
     char *path = NULL;
     double diag = 0, lo[3], hi[3];
     FILE *f = NULL;
+    uint64_t *e = NULL;
+    size_t ne = 0;
 
     if (npng_done) *npng_done = 0;
     if (U->m != 3 * m->nnode || r < 1)
@@ -626,15 +668,17 @@ int rd_modes_pictures_write(pz_ctx *c, const char *dir, const rd_vtu_mesh *m,
         }
     for (int d = 0; d < 3; d++) diag += (hi[d] - lo[d]) * (hi[d] - lo[d]);
     diag = sqrt(diag);
+    if ((st = rd_mesh_edges(c, m, &e, &ne)) != PZ_OK) goto done;
     path = pz_asprintf(c, "%s/modes/mesh.dat", dir);
     if (path == NULL) { st = PZ_ERR_NOMEM; goto done; }
-    st = rd_write_edges(c, path, m, U, -1, 0.0, 0.0);
+    st = rd_write_edges(c, path, m, e, ne, U, -1, 0.0, 0.0);
     PZ_FREE(c, &path);
     for (int i = 0; i < npng && st == PZ_OK; i++) {
         double mx = rd_modes_umax(U, i);
         path = pz_asprintf(c, "%s/modes/mode_%d.dat", dir, number[i]);
         if (path == NULL) { st = PZ_ERR_NOMEM; goto done; }
-        st = rd_write_edges(c, path, m, U, i, mx > 0 ? 0.1 * diag / mx : 0, mx);
+        st = rd_write_edges(c, path, m, e, ne, U, i,
+                            mx > 0 ? 0.1 * diag / mx : 0, mx);
         PZ_FREE(c, &path);
     }
     if (st != PZ_OK) goto done;
@@ -664,9 +708,10 @@ int rd_modes_pictures_write(pz_ctx *c, const char *dir, const rd_vtu_mesh *m,
     for (int i = 0; i < npng; i++)
         fprintf(f, "set output 'mode_%d.png'\nset title 'mode %d: %.4f Hz"
                 " (deformed, largest translation 10%% of the model size;"
-                " grey: undeformed)'\nsplot 'modes/mesh.dat' using 1:2:3 with"
-                " lines lc rgb '#c8c8c8' lw 0.5, 'modes/mode_%d.dat' using"
-                " 1:2:3:4 with lines lc palette lw 1\n", number[i], number[i],
+                " grey: undeformed)'\nsplot 'modes/mesh.dat' using 1:2:3:4:5:6"
+                " with vectors nohead lc rgb '#c8c8c8' lw 0.5,"
+                " 'modes/mode_%d.dat' using 1:2:3:4:5:6:7 with vectors nohead"
+                " lc palette lw 1\n", number[i], number[i],
                 freq_hz[i], number[i]);
     st = rd_fclose(c, path, f, st);
     f = NULL;
@@ -694,6 +739,7 @@ int rd_modes_pictures_write(pz_ctx *c, const char *dir, const rd_vtu_mesh *m,
 done:
     if (f) fclose(f);
     pz_free(c, path);
+    pz_free(c, e);
     return st;
 }
 

@@ -198,13 +198,35 @@ static void test_map_and_write(void **state)
     free(a);
     free(b);
 
+    /* the pictures' data: each of the 9 edges once (the quads share 1-4,
+     * quad and triangle 3-4), sorted by point pair, as gnuplot vectors */
+    snprintf(dir, sizeof dir, "%s/out3", tmp());
+    assert_int_equal(pz_mkdirs(c, dir), PZ_OK);
+    {
+        int have_gp = system("command -v gnuplot > /dev/null 2>&1") == 0;
+        int st = rd_modes_view_write(c, dir, m, U, f, num, 6, &npng);
+        assert_int_equal(st, have_gp ? PZ_OK : PZ_WARNING);
+        c->status = PZ_OK;
+        assert_int_equal(npng, have_gp ? 2 : 0);
+    }
+    snprintf(path, sizeof path, "%s/modes/mesh.dat", dir);
+    a = slurp(path, &la);
+    {
+        int lines = 0;
+        for (size_t i = 0; i < la; i++) lines += a[i] == '\n';
+        assert_int_equal(lines, 1 + 9);
+    }
+    /* first edge 0-1: from (0 0 0) by (1 0 0); last 4-6: (1 1 0) to (0.5 2 0) */
+    assert_non_null(strstr(a, "\n0 0 0 1 0 0 0.0000\n"));
+    {
+        const char *last = "\n1 1 0 -0.5 1 0 0.0000\n";
+        assert_true(la > strlen(last) &&
+                    strcmp(a + la - strlen(last), last) == 0);
+    }
+    free(a);
+
     /* pictures, when gnuplot is here */
     if (system("command -v gnuplot > /dev/null 2>&1") == 0) {
-        snprintf(dir, sizeof dir, "%s/out3", tmp());
-        assert_int_equal(pz_mkdirs(c, dir), PZ_OK);
-        assert_int_equal(rd_modes_view_write(c, dir, m, U, f, num, 6, &npng),
-                         PZ_OK);
-        assert_int_equal(npng, 2);
         snprintf(path, sizeof path, "%s/mode_2.png", dir);
         a = slurp(path, &la);
         assert_true(la > 1000 && memcmp(a, "\x89PNG", 4) == 0);
