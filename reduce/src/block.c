@@ -248,8 +248,18 @@ void rd_block_rotate(int n, int m, int l, double *V, const double *S,
     }
 }
 
+void rd_block_next_free(pz_ctx *c, rd_block_next *next)
+{
+    if (next == NULL) return;
+    pz_mat_free(c, &next->Z);
+    pz_mat_free(c, &next->B);
+    pz_free(c, next->theta);
+    next->theta = NULL;
+}
+
 int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
-                 pz_mat **Vout, int *nconv, long *nops, double *t_solve)
+                 pz_mat **Vout, int *nconv, long *nops, double *t_solve,
+                 rd_block_next *next)
 {
     int st = PZ_OK, n = in->M->n, p = in->block, nev = in->nev, m, l, it;
     int mmax = in->ncv, ld, conv = 0, nd;
@@ -261,6 +271,7 @@ int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
     pz_mat *Phi = NULL;
 
     *Vout = NULL;
+    if (next != NULL) memset(next, 0, sizeof *next);
     *nconv = 0;
     *nops = 0;
     *t_solve = 0.0;
@@ -448,29 +459,52 @@ int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
     *nops = w.nops;
 
     /* Ritz vectors y = V s (the first conv, in place by rows), phi = P'
-     * L^{-T} y by one block solve into the basis' next k columns (or a new
-     * block when the basis is narrower than 2 k), permuted back into the
-     * first k, and the basis shrunk to them: the result takes no memory
-     * beyond the basis */
+     * L^{-T} y by one block solve into the basis' next columns (or a new
+     * block when the basis is too narrow), permuted back into the first k,
+     * and the basis shrunk to them: the result takes no memory beyond the
+     * basis.  With next, W goes through the same solve (columns k .. k +
+     * p - 1), Z = P' L^{-T} W, and B = R S(last p rows, 1:k). */
     if (conv > 0) {
-        int k = conv > nev ? nev : conv;
+        int k = conv > nev ? nev : conv, e = 0;
         double *dst = NULL, *tmp = NULL;
         rd_block_rotate(n, m, k, V, S, chunk);
-        if (2 * k <= mmax) {
-            dst = V + (size_t)k * (size_t)n;
+        if (next != NULL && w.nq == 0) {
+            e = p;
+            st = pz_mat_new(c, n, p, &next->Z);
+            if (st == PZ_OK) st = pz_mat_new(c, p, k, &next->B);
+            next->theta = (double *)pz_malloc(c, (size_t)k, sizeof *theta);
+            if (st == PZ_OK && next->theta == NULL) st = PZ_ERR_NOMEM;
+            if (st != PZ_OK) goto done;
+            memcpy(V + (size_t)k * (size_t)n, W,
+                   (size_t)n * (size_t)p * sizeof *W);
+            for (int q = 0; q < k; q++) {
+                next->theta[q] = theta[q];
+                for (int i = 0; i < p; i++) {      /* R upper triangular */
+                    double a = 0.0;
+                    for (int j = i; j < p; j++)
+                        a += R[i + (size_t)j * (size_t)p] *
+                             S[(m - p + j) + (size_t)q * (size_t)m];
+                    PZ_AT(next->B, i, q) = a;
+                }
+            }
+        }
+        if (2 * (k + e) <= mmax) {
+            dst = V + (size_t)(k + e) * (size_t)n;
         } else {
-            tmp = (double *)pz_malloc(c, (size_t)n * (size_t)k, sizeof *tmp);
+            tmp = (double *)pz_malloc(c, (size_t)n * (size_t)(k + e),
+                                      sizeof *tmp);
             if (tmp == NULL) { st = PZ_ERR_NOMEM; goto done; }
             dst = tmp;
         }
         {
             double t = rd_block_now();
-            st = rd_factor_solve_sys(in->F, RD_SOLVE_LT, V, dst, k);
+            st = rd_factor_solve_sys(in->F, RD_SOLVE_LT, V, dst, k + e);
             w.t_solve += rd_block_now() - t;
         }
-        if (st == PZ_OK)                              /* V(:, j) = P' dst */
-            for (int j = 0; j < k; j++) {
-                double *x = V + (size_t)j * (size_t)n;
+        if (st == PZ_OK)               /* V(:, j) = P' dst, Z likewise */
+            for (int j = 0; j < k + e; j++) {
+                double *x = j < k ? V + (size_t)j * (size_t)n
+                                  : next->Z->x + (size_t)(j - k) * (size_t)n;
                 const double *y = dst + (size_t)j * (size_t)n;
                 if (w.perm != NULL)
                     for (int i = 0; i < n; i++) x[w.perm[i]] = y[i];
@@ -506,6 +540,7 @@ int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
            " Gram-Schmidt and QR %.2f s)", p, mmax, w.nops, nrestart,
            rd_block_now() - t_start, w.t_solve, w.t_m, w.t_gs);
 done:
+    if (st != PZ_OK) rd_block_next_free(c, next);
     *t_solve = w.t_solve;
     pz_mat_free(c, &Phi);
     pz_free(c, V);

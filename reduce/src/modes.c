@@ -25,6 +25,7 @@
 #include <stdio.h>
 #include <stdint.h>
 
+#include <cblas.h>
 #include <lapacke.h>
 
 #include "reduce/modes.h"
@@ -331,6 +332,7 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
     rd_factor *F = NULL;
     pz_mat *Phi = NULL, *MPhi = NULL, *V = NULL, *T = NULL;
     pz_mat *Kr = NULL, *Mr = NULL;
+    rd_block_next next = {NULL, NULL, NULL};
     double *lam = NULL, *lrun = NULL, *ak = NULL, *am = NULL, *sgn = NULL;
     double *kc = NULL, *mc = NULL;
     rd_modes *R = NULL;
@@ -436,14 +438,15 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         }
         {
             /* memory budget (core/mem.h): Spectra's basis and work (two
-             * n x ncv), the new pairs and Phi, K Phi, M Phi and their
+             * n x ncv; the block path its three n x p blocks and Z), the
+             * new pairs and Phi, K Phi, M Phi and their
              * concatenation (four n x (nf + nev)) */
             char what[200];
             snprintf(what, sizeof what, "reduce: the Lanczos basis (n = %d,"
                      " ncv = %d, %d + %d modes)", n, in.ncv, nf, nev);
             st = pz_mem_require(c, 8u * (uint64_t)n *
                                 (2u * (uint64_t)in.ncv +
-                                 3u * (uint64_t)in.block +
+                                 4u * (uint64_t)in.block +
                                  4u * (uint64_t)(nf + nev)), what,
                                 RD_MEM_HINT);
             if (st != PZ_OK) goto done;
@@ -451,7 +454,8 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         t = rd_now();
         if (R->nruns == 0) R->block = in.block;
         if (in.block > 0)
-            st = rd_block_run(c, &in, lrun, &V, &nconv, &nops, &tsol);
+            st = rd_block_run(c, &in, lrun, &V, &nconv, &nops, &tsol,
+                              Phi == NULL ? &next : NULL);
         else
             st = rd_lanczos_run(c, &in, lrun, &V, &nconv, &nops, &tsol);
         R->t_lanczos += rd_now() - t;
@@ -488,9 +492,11 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         if (st != PZ_OK) goto done;
 
         /* One step of inverse iteration on every vector found, Phi <- (K -
-         * sigma M)^{-1} M Phi (one block solve), then Rayleigh-Ritz on the
-         * lot (the solve acts column by column, so no Rayleigh-Ritz is
-         * needed before it).
+         * sigma M)^{-1} M Phi (one block solve, or after a first block
+         * run without one: Phi diag(theta) + Z B from the Krylov relation,
+         * rd_block_next; 20 full solves replaced by 8 back-solves for 20
+         * modes in blocks of 8), then Rayleigh-Ritz on the lot (the step
+         * acts column by column, so no Rayleigh-Ritz is needed before it).
          * Spectra's test bounds the residual of the shift-inverted
          * operator; in K phi - lambda M phi the vector's remaining
          * components along high modes are amplified by up to omega_max^2 /
@@ -501,9 +507,18 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
          * + sigma M Phi, to the solve's backward error (the same order as
          * the rounding of a product with K).  The residuals below are of
          * products with K and M made afresh from the final vectors. */
-        st = rd_factor_solve(F, MPhi->x, Phi->x, nf);
-        if (st != PZ_OK) goto done;
-        R->nops += nf;
+        if (next.Z != NULL && next.B->n == nf) {
+            for (int j = 0; j < nf; j++)
+                cblas_dscal(n, next.theta[j], &PZ_AT(Phi, 0, j), 1);
+            cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, nf,
+                        next.Z->n, 1.0, next.Z->x, n, next.B->x, next.B->m,
+                        1.0, Phi->x, n);
+        } else {
+            st = rd_factor_solve(F, MPhi->x, Phi->x, nf);
+            if (st != PZ_OK) goto done;
+            R->nops += nf;
+        }
+        rd_block_next_free(c, &next);
         st = pz_mat_mul(c, 1, 0, Phi, MPhi, &Kr);    /* Phi' M Phi0     */
         if (st == PZ_OK) st = rd_mat_mm(c, M, Phi, MPhi);   /* M Phi  */
         if (st == PZ_OK) st = pz_mat_mul(c, 1, 0, Phi, MPhi, &Mr);
@@ -691,6 +706,7 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
     R = NULL;
     st = warned;
 done:
+    rd_block_next_free(c, &next);
     rd_factor_free(c, &F);
     pz_mat_free(c, &Phi);
     pz_mat_free(c, &Kr);

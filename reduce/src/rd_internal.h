@@ -201,8 +201,22 @@ int rd_write_ss(pz_ctx *c, pz_stage_writer *w, const char *prefix,
  * chooses the single-vector path there), PZ_ERR_NUMERIC when no direction
  * is left to extend the basis, PZ_ERR_NOMEM; a solve failure keeps its
  * status. */
+typedef struct rd_block_next {
+    pz_mat *Z;                /* n x p: P' L^{-T} W, W the residual block   */
+    pz_mat *B;                /* p x k: R S(last p rows, 1:k)               */
+    double *theta;            /* k Ritz values theta_j = 1/(lambda_j - sigma) */
+} rd_block_next;
+
+/* next (may be NULL): for the undeflated operator (in->defl NULL) the
+ * step of inverse iteration the Krylov relation gives without a solve:
+ * C V = V H + W R E' makes C y_j = theta_j y_j + W b_j for the Ritz
+ * vectors, so (K - sigma M)^{-1} M Phi = Phi diag(theta) + Z B, to the
+ * relation's rounding, at the cost of p more back-solves in the final
+ * L^{-T}.  Left zero when deflated; free with rd_block_next_free. */
 int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
-                 pz_mat **V, int *nconv, long *nops, double *t_solve);
+                 pz_mat **V, int *nconv, long *nops, double *t_solve,
+                 rd_block_next *next);
+void rd_block_next_free(pz_ctx *c, rd_block_next *next);
 
 #ifdef __cplusplus
 }

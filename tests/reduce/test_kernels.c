@@ -9,6 +9,8 @@
  *     with and without a column selection, against the dense products of
  *     the full matrix L + L' - diag(L) (sums of at most ~30 terms each:
  *     agreement to 1e-13 of |A| |X|, the rounding scale);
+ *   - rd_block_run's step of inverse iteration from the Krylov relation
+ *     (Phi diag(theta) + Z B) against a solve with M Phi;
  *   - rd_factor_solve: nrhs = 1 to 50 right-hand sides at once (sliced
  *     into equal widths of at most 16 columns) against one column at a
  *     time; and the residual A x - b to 1e-12 of |A| |x| + |b|.
@@ -168,10 +170,81 @@ static void test_factor_slices(void **state)
     pz_sparse_free(c, &A);
 }
 
+/* The step of inverse iteration the block Krylov relation gives
+ * (rd_block_run's next): Phi diag(theta) + Z B against a solve of
+ * (K - sigma M) X = M Phi: Z B is X - Phi diag(theta) to 1e-5, here
+ * with sigma = 0 (K = A) and 6 pairs in blocks of 3 (a restart included:
+ * basis 12). */
+static void test_block_next(void **state)
+{
+    pz_ctx *c = *state;
+    unsigned s = 4242u;
+    const int n = 420;
+    pz_sparse *K = rand_spd(c, n, 8, &s), *M = rand_spd(c, n, 3, &s);
+    rd_factor *F = NULL;
+    rd_lanczos_in in;
+    rd_block_next nx;
+    pz_mat *Phi = NULL;
+    double lam[6], *MPhi, *X;
+    int nconv = 0;
+    long nops = 0;
+    double tsol = 0.0, cmax = 0.0;
+    assert_int_equal(rd_factor_new(c, K, &F, NULL), PZ_OK);
+    memset(&in, 0, sizeof in);
+    in.F = F;
+    in.M = M;
+    in.sigma = 0.0;
+    in.nev = 6;
+    in.ncv = 12;
+    in.tol = 1e-6;            /* loose: the step's change stays resolved */
+    in.maxit = 200;
+    in.block = 3;
+    assert_int_equal(rd_block_run(c, &in, lam, &Phi, &nconv, &nops, &tsol,
+                                  &nx), PZ_OK);
+    assert_int_equal(nconv, 6);
+    assert_true(nops > 12);                             /* it restarted */
+    assert_non_null(nx.Z);
+    assert_int_equal(nx.Z->m, n);
+    assert_int_equal(nx.Z->n, 3);
+    assert_int_equal(nx.B->m, 3);
+    assert_int_equal(nx.B->n, 6);
+    MPhi = malloc((size_t)n * 6 * sizeof *MPhi);
+    X = malloc((size_t)n * 6 * sizeof *X);
+    assert_true(MPhi && X);
+    assert_int_equal(rd_sparse_mm(c, M, 6, Phi->x, NULL, MPhi, NULL), PZ_OK);
+    assert_int_equal(rd_factor_solve(F, MPhi, X, 6), PZ_OK);
+    for (int j = 0; j < 6; j++) {
+        double d2 = 0.0, c2 = 0.0, x2 = 0.0;
+        assert_true(fabs(lam[j] - 1.0 / nx.theta[j]) <= 1e-12 * fabs(lam[j]));
+        for (int i = 0; i < n; i++) {
+            double y = nx.theta[j] * PZ_AT(Phi, i, j), x = X[(size_t)j * n + i];
+            c2 += (x - y) * (x - y);     /* the step's change, X - theta phi */
+            for (int q = 0; q < 3; q++) y += PZ_AT(nx.Z, i, q) * PZ_AT(nx.B, q, j);
+            d2 += (y - x) * (y - x);
+            x2 += x * x;
+        }
+        /* Z B gives the change to 1e-5, or to the solve's rounding for
+         * the pairs converged far past tol */
+        assert_true(sqrt(d2) <= 1e-5 * sqrt(c2) + 1e-13 * sqrt(x2));
+        if (sqrt(c2 / x2) > cmax) cmax = sqrt(c2 / x2);
+    }
+    assert_true(cmax >= 1e-9);          /* some change far above rounding */
+    free(MPhi);
+    free(X);
+    rd_block_next_free(c, &nx);
+    assert_null(nx.Z);
+    pz_mat_free(c, &Phi);
+    rd_factor_free(c, &F);
+    pz_sparse_free(c, &K);
+    pz_sparse_free(c, &M);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_sparse_mm, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_block_next, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_factor_slices, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
