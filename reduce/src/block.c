@@ -27,7 +27,7 @@
  *     C V = V H + W R E_j' with W orthonormal (n x p) orthogonal to V;
  *   - a step: W = C V_j; two passes of block classical Gram-Schmidt against
  *     all of V (full reorthogonalization, two dgemm each); W = Q R
- *     (Householder QR); a column whose R diagonal falls below the rounding
+ *     (Cholesky QR twice, Householder QR for a nearly dependent W); a column whose R diagonal falls below the rounding
  *     level of C has found an invariant subspace and is replaced by a random
  *     vector orthogonal to V (its R row is zero);
  *   - the Ritz pairs of H (dsyevd); pair i has residual
@@ -187,12 +187,58 @@ static void rd_block_cgs2(int n, int m, int p, const double *V, double *X,
  * columns of Q orthogonal to V (n x m) too.  A column with |R_ii| <=
  * small (it lay in span(V, previous columns)) is replaced by a random
  * vector orthogonal to V and the other columns; its R row is set to 0. */
+/* X = Q R by Cholesky QR twice (CholQR2: Yamamoto, Nakatsukasa,
+ * Yanagisawa and Fukaya, ETNA 44, 2015): G = X' X = R1' R1, X <- X R1^{-1},
+ * once more, R = R2 R1.  Two passes over X with BLAS 3 (dsyrk, dtrsm)
+ * against Householder's column sweeps (dgeqrf + dorgqr: 0.03-0.05 s
+ * against 0.016-0.03 s for n = 4.1e5, p = 8, measured); orthogonal to
+ * rounding when cond(X) is below about eps^{-1/2}.  Returns 0 with X and
+ * R set; 1, X untouched, when the first Cholesky fails, its condition
+ * estimate (dtrcon) exceeds 1e6 or a diagonal is at most small (a nearly
+ * dependent block: the caller takes Householder's path, which refills);
+ * -1 if the second Cholesky fails (after a first pass of condition
+ * below 1e6 it cannot, to rounding). */
+static int rd_block_cholqr2(int n, int p, double *X, double *R, double small)
+{
+    double G[RD_BLOCK_MAX * RD_BLOCK_MAX], R1[RD_BLOCK_MAX * RD_BLOCK_MAX];
+    double rcond = 0.0;
+    cblas_dsyrk(CblasColMajor, CblasUpper, CblasTrans, p, n, 1.0, X, n, 0.0,
+                R1, p);
+    if (LAPACKE_dpotrf(LAPACK_COL_MAJOR, 'U', p, R1, p) != 0) return 1;
+    if (LAPACKE_dtrcon(LAPACK_COL_MAJOR, '1', 'U', 'N', p, R1, p, &rcond) != 0
+        || !(rcond > 1e-6))
+        return 1;
+    for (int j = 0; j < p; j++)
+        if (!(fabs(R1[j + (size_t)j * (size_t)p]) > small)) return 1;
+    cblas_dtrsm(CblasColMajor, CblasRight, CblasUpper, CblasNoTrans,
+                CblasNonUnit, n, p, 1.0, R1, p, X, n);
+    cblas_dsyrk(CblasColMajor, CblasUpper, CblasTrans, p, n, 1.0, X, n, 0.0,
+                G, p);
+    if (LAPACKE_dpotrf(LAPACK_COL_MAJOR, 'U', p, G, p) != 0) return -1;
+    cblas_dtrsm(CblasColMajor, CblasRight, CblasUpper, CblasNoTrans,
+                CblasNonUnit, n, p, 1.0, G, p, X, n);
+    for (int j = 0; j < p; j++)             /* R = R2 R1, upper triangular */
+        for (int i = 0; i < p; i++) {
+            double a = 0.0;
+            for (int q = i; q <= j; q++)
+                a += G[i + (size_t)q * (size_t)p] * R1[q + (size_t)j * (size_t)p];
+            R[i + (size_t)j * (size_t)p] = a;
+        }
+    return 0;
+}
+
 static int rd_block_qr(pz_ctx *c, rd_block_ws *w, int m, const double *V,
                        double *X, double *R, double small, double *tau,
                        double *hw)
 {
     const int n = w->n, p = w->p;
-    lapack_int info = LAPACKE_dgeqrf(LAPACK_COL_MAJOR, n, p, X, n, tau);
+    lapack_int info;
+    int cq = rd_block_cholqr2(n, p, X, R, small);
+    if (cq == 0) return PZ_OK;
+    if (cq < 0)
+        return PZ_ERROR(c, PZ_ERR_NUMERIC, "block Lanczos: the second pass"
+                        " of Cholesky QR failed (a %d-column block)", p);
+    info = LAPACKE_dgeqrf(LAPACK_COL_MAJOR, n, p, X, n, tau);
     if (info != 0)
         return PZ_ERROR(c, PZ_ERR_INTERNAL, "block Lanczos: dgeqrf info %d",
                         (int)info);

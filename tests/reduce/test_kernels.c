@@ -9,6 +9,8 @@
  *     with and without a column selection, against the dense products of
  *     the full matrix L + L' - diag(L) (sums of at most ~30 terms each:
  *     agreement to 1e-13 of |A| |X|, the rounding scale);
+ *   - rd_block_run on a Krylov space that becomes invariant (the QR's
+ *     Householder path and its refill);
  *   - rd_block_run's step of inverse iteration from the Krylov relation
  *     (Phi diag(theta) + Z B) against a solve with M Phi;
  *   - rd_factor_solve: nrhs = 1 to 50 right-hand sides at once (sliced
@@ -239,10 +241,84 @@ static void test_block_next(void **state)
     pz_sparse_free(c, &M);
 }
 
+/* A Krylov space that becomes invariant: K = diag with three distinct
+ * values, 1 2 3 (20 times each), M = I, blocks of 3.  The block Krylov
+ * space of a matrix with 3 distinct eigenvalues has at most 3 x 3
+ * dimensions, so the third new block is rounding noise: Cholesky QR gives
+ * way to Householder's path, which refills the block with random
+ * directions orthogonal to the basis (instrumented once: the fallback
+ * runs at m = 9); 6 exact pairs come out, orthonormal in K - sigma M.
+ * Either path gives valid directions here (the second Gram-Schmidt pass
+ * leaves the noise block orthogonal to V to its own rounding), so this
+ * checks the outcome through an invariant subspace, not which path. */
+static void test_block_invariant(void **state)
+{
+    pz_ctx *c = *state;
+    const int n = 60;
+    pz_sparse *K = NULL, *M = NULL;
+    rd_factor *F = NULL;
+    rd_lanczos_in in;
+    pz_mat *Phi = NULL;
+    double lam[6];
+    int nconv = 0;
+    long nops = 0;
+    double tsol = 0.0;
+    assert_int_equal(pz_sparse_new(c, n, n, n, 1, &K), PZ_OK);
+    assert_int_equal(pz_sparse_new(c, n, n, n, 1, &M), PZ_OK);
+    for (int j = 0; j <= n; j++) K->p[j] = M->p[j] = j;
+    for (int j = 0; j < n; j++) {
+        K->i[j] = M->i[j] = j;
+        K->x[j] = 1.0 + (double)(j % 3);
+        M->x[j] = 1.0;
+    }
+    assert_int_equal(rd_factor_new(c, K, &F, NULL), PZ_OK);
+    memset(&in, 0, sizeof in);
+    in.F = F;
+    in.M = M;
+    in.sigma = 0.0;
+    in.nev = 6;
+    in.ncv = 18;
+    in.tol = 1e-10;
+    in.maxit = 100;
+    in.block = 3;
+    assert_int_equal(rd_block_run(c, &in, lam, &Phi, &nconv, &nops, &tsol,
+                                  NULL), PZ_OK);
+    assert_int_equal(nconv, 6);
+    /* exact pairs of the three eigenvalues, ascending (a block of 3 sees
+     * at most 3 copies of each before the refill: the rest of the
+     * 20-fold lambda = 1 is the inertia count's to find, as test_modes
+     * shows for degenerate pairs) */
+    for (int j = 0; j < 6; j++) {
+        double r2 = 0.0, e = fabs(lam[j] - floor(lam[j] + 0.5));
+        assert_true(e <= 1e-10 && lam[j] > 0.5 && lam[j] < 3.5);
+        if (j > 0) assert_true(lam[j] >= lam[j - 1] - 1e-10);
+        for (int i = 0; i < n; i++) {
+            double d = (K->x[i] - lam[j]) * PZ_AT(Phi, i, j);
+            r2 += d * d;
+        }
+        assert_true(sqrt(r2) <= 1e-10);
+    }
+    assert_true(lam[0] < 1.5);
+    /* Phi' K Phi = I (K - sigma M = K here), so the six are independent */
+    for (int a = 0; a < 6; a++)
+        for (int b = 0; b < 6; b++) {
+            double g = 0.0;
+            for (int i = 0; i < n; i++)
+                g += PZ_AT(Phi, i, a) * K->x[i] * PZ_AT(Phi, i, b);
+            assert_true(fabs(g - (a == b ? 1.0 : 0.0)) <= 1e-10);
+        }
+    pz_mat_free(c, &Phi);
+    rd_factor_free(c, &F);
+    pz_sparse_free(c, &K);
+    pz_sparse_free(c, &M);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_sparse_mm, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_block_invariant, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_block_next, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
