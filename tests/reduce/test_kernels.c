@@ -172,6 +172,23 @@ static void test_factor_slices(void **state)
     pz_sparse_free(c, &A);
 }
 
+/* 6 pairs of K (factored in F, sigma = 0) and M in blocks of 3 */
+static rd_lanczos_in block_in(rd_factor *F, const pz_sparse *M, int ncv,
+                              double tol)
+{
+    rd_lanczos_in in;
+    memset(&in, 0, sizeof in);
+    in.F = F;
+    in.M = M;
+    in.sigma = 0.0;
+    in.nev = 6;
+    in.ncv = ncv;
+    in.tol = tol;
+    in.maxit = 200;
+    in.block = 3;
+    return in;
+}
+
 /* The step of inverse iteration the block Krylov relation gives
  * (rd_block_run's next): Phi diag(theta) + Z B against a solve of
  * (K - sigma M) X = M Phi: Z B is X - Phi diag(theta) to 1e-5, here
@@ -192,15 +209,8 @@ static void test_block_next(void **state)
     long nops = 0;
     double tsol = 0.0, cmax = 0.0;
     assert_int_equal(rd_factor_new(c, K, &F, NULL), PZ_OK);
-    memset(&in, 0, sizeof in);
-    in.F = F;
-    in.M = M;
-    in.sigma = 0.0;
-    in.nev = 6;
-    in.ncv = 12;
-    in.tol = 1e-6;            /* loose: the step's change stays resolved */
-    in.maxit = 200;
-    in.block = 3;
+    /* a loose tol: the step's change stays resolved */
+    in = block_in(F, M, 12, 1e-6);
     assert_int_equal(rd_block_run(c, &in, lam, &Phi, &nconv, &nops, &tsol,
                                   &nx), PZ_OK);
     assert_int_equal(nconv, 6);
@@ -272,15 +282,7 @@ static void test_block_invariant(void **state)
         M->x[j] = 1.0;
     }
     assert_int_equal(rd_factor_new(c, K, &F, NULL), PZ_OK);
-    memset(&in, 0, sizeof in);
-    in.F = F;
-    in.M = M;
-    in.sigma = 0.0;
-    in.nev = 6;
-    in.ncv = 18;
-    in.tol = 1e-10;
-    in.maxit = 100;
-    in.block = 3;
+    in = block_in(F, M, 18, 1e-10);
     assert_int_equal(rd_block_run(c, &in, lam, &Phi, &nconv, &nops, &tsol,
                                   NULL), PZ_OK);
     assert_int_equal(nconv, 6);
