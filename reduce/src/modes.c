@@ -422,7 +422,22 @@ int rd_modes_compute(pz_ctx *c, const pz_sparse *K, const pz_sparse *M,
         /* blocks need room: the basis and its residual block within the
          * n - nf dimensions left by the deflated vectors */
         if (in.block > 0 && n - nf < nev + 3 * in.block) in.block = 0;
-        if (in.block > 0 && o->ncv == 0) in.ncv = RD_BLOCK_NCV(nev, in.block);
+        if (in.block > 0 && o->ncv == 0) {
+            /* a wider basis, up to 3.5 nev, while it stays within 0.45 of
+             * the bytes of K, M (16 per stored entry) and L: at 4.1e5 DOF,
+             * 50 pairs, 160 columns instead of 152 take 216 vectors
+             * instead of 232 (176: 208), Lanczos 16.3 s against 17.8;
+             * at 1e5 DOF the limit keeps 152, where peak memory is
+             * already 1.95x of K, M and L */
+            const int p = in.block;
+            double kml = 16.0 * (double)(K->p[n] + M->p[n]) +
+                         8.0 * rd_factor_nnz(F);
+            int wide = (7 * nev / 2 + p - 1) / p * p;
+            int fit = (int)(0.45 * kml / (8.0 * (double)n)) / p * p;
+            in.ncv = RD_BLOCK_NCV(nev, p);
+            if (wide > fit) wide = fit;
+            if (wide > in.ncv) in.ncv = wide;
+        }
         if (in.block > 0) {
             in.ncv = (in.ncv + in.block - 1) / in.block * in.block;
             if (in.ncv < nev + 2 * in.block) in.ncv = nev + 2 * in.block;

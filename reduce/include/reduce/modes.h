@@ -53,7 +53,9 @@
  * Lanczos at 4.1e5 DOF against 11.3-13.8 s in blocks of 4 (at 1e5 DOF the
  * two are within noise, 1.7-1.9 s); for 50 pairs blocks of 8 and 16 are
  * within 10 %.  The basis: 120 vectors for 20 pairs in blocks of 8 (no
- * restart), 152 for 50 (one restart); the peak memory stays within 2x of
+ * restart), 152 for 50 (one restart), which rd_modes_compute widens up to
+ * 3.5 nev while the basis stays within 0.45 of the bytes of K, M and L
+ * (160 at 4.1e5 DOF: 216 vectors instead of 232); the peak memory stays within 2x of
  * K, M and L (1.55x and 1.70x at 4.1e5 DOF). */
 #define RD_BLOCK_AUTO (-1)
 #define RD_BLOCK_MAX 64
