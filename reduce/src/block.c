@@ -27,8 +27,8 @@
  *     C V = V H + W R E_j' with W orthonormal (n x p) orthogonal to V;
  *   - a step: W = C V_j; two passes of block classical Gram-Schmidt against
  *     all of V (full reorthogonalization, two dgemm each); W = Q R
- *     (Cholesky QR twice, Householder QR for a nearly dependent W); a column whose R diagonal falls below the rounding
- *     level of C has found an invariant subspace and is replaced by a random
+ *     (Cholesky QR twice, Householder QR for a nearly dependent W); a
+ *     column whose R diagonal falls below the rounding level of C has found an invariant subspace and is replaced by a random
  *     vector orthogonal to V (its R row is zero);
  *   - the Ritz pairs of H (dsyevd); pair i has residual
  *     ||C y_i - theta_i y_i|| = ||R s_i(last p rows)||, and is converged
@@ -183,10 +183,6 @@ static void rd_block_cgs2(int n, int m, int p, const double *V, double *X,
     }
 }
 
-/* X = Q R (n x p, X overwritten by Q, R p x p upper triangular), with the
- * columns of Q orthogonal to V (n x m) too.  A column with |R_ii| <=
- * small (it lay in span(V, previous columns)) is replaced by a random
- * vector orthogonal to V and the other columns; its R row is set to 0. */
 /* X = Q R by Cholesky QR twice (CholQR2: Yamamoto, Nakatsukasa,
  * Yanagisawa and Fukaya, ETNA 44, 2015): G = X' X = R1' R1, X <- X R1^{-1},
  * once more, R = R2 R1.  Two passes over X with BLAS 3 (dsyrk, dtrsm)
@@ -227,6 +223,10 @@ static int rd_block_cholqr2(int n, int p, double *X, double *R, double small)
     return 0;
 }
 
+/* X = Q R (n x p, X overwritten by Q, R p x p upper triangular), with the
+ * columns of Q orthogonal to V (n x m) too.  A column with |R_ii| <=
+ * small (it lay in span(V, previous columns)) is replaced by a random
+ * vector orthogonal to V and the other columns; its R row is set to 0. */
 static int rd_block_qr(pz_ctx *c, rd_block_ws *w, int m, const double *V,
                        double *X, double *R, double small, double *tau,
                        double *hw)
@@ -278,6 +278,21 @@ static int rd_block_qr(pz_ctx *c, rd_block_ws *w, int m, const double *V,
         cblas_dscal(n, 1.0 / nrm, x, 1);
     }
     return PZ_OK;
+}
+
+/* b = R s(last p rows) for Ritz vector q (R p x p upper triangular, S
+ * m x m): the coupling of y_q = V s_q to the residual block W, C y_q =
+ * theta_q y_q + W b (its norm the pair's residual) */
+static void rd_block_coupling(int p, int m, const double *R, const double *S,
+                              int q, double *b)
+{
+    for (int i = 0; i < p; i++) {
+        double a = 0.0;
+        for (int j = i; j < p; j++)
+            a += R[i + (size_t)j * (size_t)p] *
+                 S[(m - p + j) + (size_t)q * (size_t)m];
+        b[i] = a;
+    }
 }
 
 /* in place, by rows (rd_internal.h) */
@@ -455,15 +470,9 @@ int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
         conv = 0;
         nt = nev < m ? nev : m;
         for (int q = 0; q < nt; q++) {
-            /* ||R s(last p rows)||, R upper triangular */
-            double r2 = 0.0;
-            for (int i = 0; i < p; i++) {
-                double a = 0.0;
-                for (int j = i; j < p; j++)
-                    a += R[i + (size_t)j * (size_t)p] *
-                         S[(m - p + j) + (size_t)q * (size_t)m];
-                r2 += a * a;
-            }
+            double b[RD_BLOCK_MAX], r2 = 0.0;        /* ||R s(last p rows)|| */
+            rd_block_coupling(p, m, R, S, q, b);
+            for (int i = 0; i < p; i++) r2 += b[i] * b[i];
             if (sqrt(r2) <= in->tol * fabs(theta[q])) conv++;
             else break;                  /* converged in order only      */
         }
@@ -489,14 +498,12 @@ int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
         rd_block_rotate(n, m, l, V, S, chunk);
         memset(H, 0, (size_t)ld * (size_t)ld * sizeof *H);
         for (int q = 0; q < l; q++) {
+            double b[RD_BLOCK_MAX];
             H[q + (size_t)q * (size_t)ld] = theta[q];
-            for (int i = 0; i < p; i++) {       /* b = R S(last p rows, q) */
-                double a = 0.0;
-                for (int j = i; j < p; j++)
-                    a += R[i + (size_t)j * (size_t)p] *
-                         S[(m - p + j) + (size_t)q * (size_t)m];
-                H[(l + i) + (size_t)q * (size_t)ld] = a;
-                H[q + (size_t)(l + i) * (size_t)ld] = a;
+            rd_block_coupling(p, m, R, S, q, b);
+            for (int i = 0; i < p; i++) {
+                H[(l + i) + (size_t)q * (size_t)ld] = b[i];
+                H[q + (size_t)(l + i) * (size_t)ld] = b[i];
             }
         }
         memcpy(V + (size_t)l * (size_t)n, W, (size_t)n * (size_t)p * sizeof *W);
@@ -525,13 +532,7 @@ int rd_block_run(pz_ctx *c, const rd_lanczos_in *in, double *lambda,
                    (size_t)n * (size_t)p * sizeof *W);
             for (int q = 0; q < k; q++) {
                 next->theta[q] = theta[q];
-                for (int i = 0; i < p; i++) {      /* R upper triangular */
-                    double a = 0.0;
-                    for (int j = i; j < p; j++)
-                        a += R[i + (size_t)j * (size_t)p] *
-                             S[(m - p + j) + (size_t)q * (size_t)m];
-                    PZ_AT(next->B, i, q) = a;
-                }
+                rd_block_coupling(p, m, R, S, q, &PZ_AT(next->B, 0, q));
             }
         }
         if (2 * (k + e) <= mmax) {
