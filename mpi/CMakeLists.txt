@@ -44,7 +44,7 @@ message(STATUS "piezoshell-mpi: ON (PETSc ${PETSC_VERSION}, SLEPc "
 set(_rd ${CMAKE_SOURCE_DIR}/reduce/src)
 add_executable(piezoshell-mpi
   main.c comm.c assemble.c solve.c output.c rd_seq_stubs.c
-  ${_rd}/shifted.c ${_rd}/factor.c ${_rd}/block.c ${_rd}/modes.c ${_rd}/ss.c
+  ${_rd}/shifted.c ${_rd}/factor.c ${_rd}/supersolve.c ${_rd}/block.c ${_rd}/modes.c ${_rd}/ss.c
   ${_rd}/participation.c ${_rd}/modeview.c ${_rd}/energy.c
   ${_rd}/stage.c)
 target_include_directories(piezoshell-mpi PRIVATE

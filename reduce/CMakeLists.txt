@@ -9,6 +9,7 @@ endif()
 add_library(pz_reduce
   src/shifted.c
   src/factor.c
+  src/supersolve.c
   src/inertia.c
   src/block.c
   src/lanczos.cpp

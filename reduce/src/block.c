@@ -87,6 +87,19 @@ static double rd_block_rand(rd_block_ws *w)
     return (double)(w->seed >> 11) / 9007199254740992.0 - 0.5;
 }
 
+/* B = A' for A m x k column-major (B k x m column-major), by tiles of 64
+ * rows of A so that both sides stay in cache */
+static void rd_block_transpose(const double *A, int m, int k, double *B)
+{
+    const size_t sm = (size_t)m, sk = (size_t)k;
+    for (int i0 = 0; i0 < m; i0 += 64) {
+        const int i1 = m - i0 < 64 ? m : i0 + 64;
+        for (int j = 0; j < k; j++)
+            for (int i = i0; i < i1; i++)
+                B[(size_t)i * sk + (size_t)j] = A[(size_t)j * sm + (size_t)i];
+    }
+}
+
 /* X <- (I - Q Q') X for p columns (twice: one pass loses orthogonality
  * when X is nearly in span Q) */
 static void rd_block_project(rd_block_ws *w, double *X, int p)
@@ -104,33 +117,63 @@ static void rd_block_project(rd_block_ws *w, double *X, int p)
  * product with M is one pass over M's stored lower triangle for all p
  * columns: the block is transposed to row-major with P' folded in, each
  * entry M(i, j) adds M(i, j) x_j to y_i and M(i, j) x_i to y_j, and the
- * result goes back through P. */
+ * result goes back through P.  Where supersolve.c's kernels serve p
+ * (rd_factor_rm_served), the block stays row-major from the first solve
+ * to the second: one transpose in, one out, the permutations by rows. */
 static int rd_block_apply(rd_block_ws *w, const double *X, double *Y, int p)
 {
     const int n = w->n;
     const int64_t *perm = w->perm;
     const pz_sparse *M = w->M;
+    const size_t sp = (size_t)p, sn = (size_t)n;
     double *zr = w->t2, *yr = Y, t = rd_block_now();
-    int st = rd_factor_solve_sys(w->F, RD_SOLVE_LT, X, w->t1, p);
-    w->t_solve += rd_block_now() - t;
-    if (st != PZ_OK) return st;
-    t = rd_block_now();
-    for (int k = 0; k < n; k++) {                     /* zr = (P' t1)'      */
-        double *z = zr + (size_t)(perm != NULL ? perm[k] : k) * (size_t)p;
-        for (int c = 0; c < p; c++) z[c] = w->t1[(size_t)c * (size_t)n + (size_t)k];
+    int st;
+    if (rd_factor_rm_served(w->F, p)) {
+        double *W = w->t1;
+        rd_block_transpose(X, n, p, W);                       /* W = X'  */
+        w->t_m += rd_block_now() - t;
+        t = rd_block_now();
+        st = rd_factor_solve_rm(w->F, RD_SOLVE_LT, W, p);  /* L^{-T} X  */
+        w->t_solve += rd_block_now() - t;
+        if (st != PZ_OK) return st;
+        t = rd_block_now();
+        for (int k = 0; k < n; k++)                           /* P' W    */
+            memcpy(zr + (size_t)(perm != NULL ? perm[k] : k) * sp,
+                   W + (size_t)k * sp, sp * sizeof *zr);
+        rd_sparse_mm_rm(M, p, zr, yr);
+        for (int k = 0; k < n; k++)                           /* P M P'W */
+            memcpy(W + (size_t)k * sp,
+                   yr + (size_t)(perm != NULL ? perm[k] : k) * sp,
+                   sp * sizeof *W);
+        w->t_m += rd_block_now() - t;
+        t = rd_block_now();
+        st = rd_factor_solve_rm(w->F, RD_SOLVE_L, W, p);
+        w->t_solve += rd_block_now() - t;
+        if (st != PZ_OK) return st;
+        t = rd_block_now();
+        rd_block_transpose(W, p, n, Y);                       /* Y = W'  */
+        w->t_m += rd_block_now() - t;
+    } else {
+        st = rd_factor_solve_sys(w->F, RD_SOLVE_LT, X, w->t1, p);
+        w->t_solve += rd_block_now() - t;
+        if (st != PZ_OK) return st;
+        t = rd_block_now();
+        for (int k = 0; k < n; k++) {                 /* zr = (P' t1)'      */
+            double *z = zr + (size_t)(perm != NULL ? perm[k] : k) * sp;
+            for (int c = 0; c < p; c++) z[c] = w->t1[(size_t)c * sn + (size_t)k];
+        }
+        rd_sparse_mm_rm(M, p, zr, yr);                /* yr = (M z)'        */
+        for (int k = 0; k < n; k++) {                 /* t1 = P (M z)       */
+            const double *y = yr + (size_t)(perm != NULL ? perm[k] : k) * sp;
+            for (int c = 0; c < p; c++) w->t1[(size_t)c * sn + (size_t)k] = y[c];
+        }
+        w->t_m += rd_block_now() - t;
+        t = rd_block_now();
+        st = rd_factor_solve_sys(w->F, RD_SOLVE_L, w->t1, Y, p);
+        w->t_solve += rd_block_now() - t;
+        if (st != PZ_OK) return st;
     }
-    t = rd_block_now();
-    rd_sparse_mm_rm(M, p, zr, yr);                    /* yr = (M z)'        */
-    for (int k = 0; k < n; k++) {                     /* t1 = P (M z)       */
-        const double *y = yr + (size_t)(perm != NULL ? perm[k] : k) * (size_t)p;
-        for (int c = 0; c < p; c++) w->t1[(size_t)c * (size_t)n + (size_t)k] = y[c];
-    }
-    w->t_m += rd_block_now() - t;
-    t = rd_block_now();
-    st = rd_factor_solve_sys(w->F, RD_SOLVE_L, w->t1, Y, p);
-    w->t_solve += rd_block_now() - t;
     w->nops += p;
-    if (st != PZ_OK) return st;
     rd_block_project(w, Y, p);
     return PZ_OK;
 }

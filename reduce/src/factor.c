@@ -8,7 +8,9 @@
  * ALWAYS read: CHOLMOD returns TRUE on a matrix that is not positive
  * definite, setting Common->status = CHOLMOD_NOT_POSDEF and L->minor < n.
  * Solves use cholmod_l_solve2 with the workspace (X, Y, E) kept in the
- * factor, so the Lanczos iteration allocates nothing per solve.
+ * factor, so the Lanczos iteration allocates nothing per solve; blocks of
+ * 8 or 16 right-hand sides of A x = b go to supersolve.c's kernels on the
+ * same L where the CPU has them (1.4-1.5x faster there; see that file).
  * Allocation: SuiteSparse is routed through the context with
  * pz_suitesparse_install, so CHOLMOD's memory is counted and can be made to
  * fail in tests.
@@ -30,6 +32,9 @@ struct rd_factor {
     cholmod_factor *L;        /* supernodal L, A(p,p) = L L'                */
     cholmod_dense *X, *Y, *E; /* solve2 result and workspace (reused)       */
     int64_t n;                /* order of A                                 */
+    int kernel;               /* rd_factor_set_kernel: -1 auto, 0 CHOLMOD   */
+    double *W;                /* row-major block for supersolve.c (n x Wp)  */
+    int Wp;                   /* its width                                  */
 };
 
 static int rd_cm_status(pz_ctx *c, const cholmod_common *cm, const char *what)
@@ -94,6 +99,7 @@ int rd_factor_new(pz_ctx *c, const pz_sparse *A, rd_factor **Fout,
     if (F == NULL) { st = PZ_ERR_NOMEM; goto done; }
     F->c = c;
     F->n = A->n;
+    F->kernel = -1;
     pz_suitesparse_install(c);
     if (!cholmod_l_start(&F->cm)) {
         st = rd_cm_status(c, &F->cm, "cholmod_l_start");
@@ -185,6 +191,74 @@ const int64_t *rd_factor_perm(const rd_factor *F)
  * funnel, and 50 at once would hold 2 x 146 MB of workspace there). */
 #define RD_SOLVE_CHUNK 16
 
+int rd_factor_set_kernel(rd_factor *F, int kernel)
+{
+    int old = F->kernel;
+    F->kernel = kernel;
+    return old;
+}
+
+static int rd_factor_kernel(const rd_factor *F, int p)
+{
+    if (F->kernel == 0 || !F->L->is_super || (p != 8 && p != 16)) return 0;
+    if (F->kernel > 0) return rd_simd_supported(F->kernel) ? F->kernel : 0;
+    return rd_super_kernel(p);
+}
+
+int rd_factor_rm_served(const rd_factor *F, int p)
+{
+    return rd_factor_kernel(F, p) > 0;
+}
+
+int rd_factor_solve_rm(rd_factor *F, int sys, double *X, int p)
+{
+    const cholmod_factor *L = F->L;
+    int k = rd_factor_kernel(F, p);
+    rd_super S;
+
+    S.nsuper = (int64_t)L->nsuper;
+    S.super = (const int64_t *)L->super;
+    S.pi = (const int64_t *)L->pi;
+    S.px = (const int64_t *)L->px;
+    S.s = (const int64_t *)L->s;
+    S.x = (const double *)L->x;
+    if (k <= 0 || rd_super_solve(&S, k, sys, p, X) != 0)
+        return PZ_ERROR(F->c, PZ_ERR_INTERNAL, "supersolve: no kernel serves"
+                        " %d right-hand sides here", p);
+    return PZ_OK;
+}
+
+/* x = A^{-1} b by supersolve.c: b gathered into L's order and row-major,
+ * both passes, scattered back (the two transposes cost 0.02 s of the 0.22
+ * s for 8 right-hand sides at 4.1e5 DOF). */
+static int rd_factor_solve_super(rd_factor *F, const double *b, double *x,
+                                 int p)
+{
+    const int64_t n = F->n, *perm = (const int64_t *)F->L->Perm;
+    double *W;
+    int st;
+
+    if (F->Wp < p) {
+        pz_free(F->c, F->W);
+        F->Wp = 0;
+        F->W = (double *)pz_malloc(F->c, (size_t)n * (size_t)p, sizeof *W);
+        if (F->W == NULL) return PZ_ERR_NOMEM;
+        F->Wp = p;
+    }
+    W = F->W;
+    for (int64_t i = 0; i < n; i++) {
+        const int64_t pi = perm != NULL ? perm[i] : i;
+        for (int r = 0; r < p; r++) W[i * p + r] = b[(int64_t)r * n + pi];
+    }
+    st = rd_factor_solve_rm(F, RD_SOLVE_A, W, p);
+    if (st != PZ_OK) return st;
+    for (int64_t i = 0; i < n; i++) {
+        const int64_t pi = perm != NULL ? perm[i] : i;
+        for (int r = 0; r < p; r++) x[(int64_t)r * n + pi] = W[i * p + r];
+    }
+    return PZ_OK;
+}
+
 int rd_factor_solve_sys(rd_factor *F, int sys, const double *b, double *x,
                         int nrhs)
 {
@@ -203,6 +277,8 @@ int rd_factor_solve_sys(rd_factor *F, int sys, const double *b, double *x,
         }
         return PZ_OK;
     }
+    if (sys == RD_SOLVE_A && rd_factor_rm_served(F, nrhs))
+        return rd_factor_solve_super(F, b, x, nrhs);
     size_t nn = (size_t)F->n * (size_t)nrhs;
     int st = rd_factor_reserve(F, nrhs);
 
@@ -244,6 +320,7 @@ void rd_factor_free(pz_ctx *c, rd_factor **F)
         cholmod_l_free_dense(&(*F)->X, &(*F)->cm);
         cholmod_l_free_dense(&(*F)->Y, &(*F)->cm);
         cholmod_l_free_dense(&(*F)->E, &(*F)->cm);
+        pz_free(c, (*F)->W);
         cholmod_l_free_factor(&(*F)->L, &(*F)->cm);
         cholmod_l_finish(&(*F)->cm);
     }

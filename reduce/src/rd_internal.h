@@ -106,6 +106,54 @@ const int64_t *rd_factor_perm(const rd_factor *F);
 double rd_factor_nnz(const rd_factor *F);
 int64_t rd_factor_n(const rd_factor *F);
 void rd_factor_free(pz_ctx *c, rd_factor **F);
+/* Which code solves blocks of RD_SOLVE_A: -1 (the default) the fastest
+ * this CPU has (rd_super_kernel), 0 CHOLMOD always, or an RD_SIMD_*
+ * kernel where it serves (for tests and benchmarks).  Returns the previous
+ * setting. */
+int rd_factor_set_kernel(rd_factor *F, int kernel);
+/* 1 if blocks of p right-hand sides go to a supersolve.c kernel (then
+ * rd_factor_solve_rm serves them), else 0. */
+int rd_factor_rm_served(const rd_factor *F, int p);
+/* The half solves and the full one of rd_factor_solve_sys, in place on a
+ * row-major block X (n x p, row i the p values of unknown i) in L's
+ * permuted order (RD_SOLVE_A included: no permutation applied), where
+ * rd_factor_rm_served(F, p); else PZ_ERR_INTERNAL. */
+int rd_factor_solve_rm(rd_factor *F, int sys, double *X, int p);
+
+/* ---- supersolve.c ---------------------------------------------------- */
+
+/* CHOLMOD's supernodal L as plain arrays (int64 indices): supernode s has
+ * columns super[s] .. super[s+1]-1, rows s[pi[s] .. pi[s+1]-1] (its own
+ * columns first) and the column-major values x[px[s] ..]. */
+typedef struct rd_super {
+    int64_t nsuper;
+    const int64_t *super, *pi, *px, *s;
+    const double *x;
+} rd_super;
+/* The instruction sets with kernels of their own (supersolve.c, and the
+ * sparse products of shifted.c), compiled where GCC or Clang target
+ * x86-64 and chosen at run time: 1 if this CPU (and this build) has
+ * level, else 0. */
+#if defined(__GNUC__) && defined(__x86_64__)
+#define RD_SIMD_X86 1
+#define RD_SIMD_AVX512_ATTR __attribute__((target("avx512f")))
+#define RD_SIMD_AVX2_ATTR __attribute__((target("avx2,fma")))
+#endif
+enum { RD_SIMD_AVX512 = 1, RD_SIMD_AVX2 = 2 };
+int rd_simd_supported(int level);
+/* The highest level the kernels may use from now on: RD_SIMD_AVX512 (the
+ * default: any), RD_SIMD_AVX2 (not AVX-512) or 0 (the baseline code and
+ * CHOLMOD only), so that tests reach every variant.  Returns the previous
+ * cap.  Not thread-safe: a process-wide setting. */
+int rd_simd_cap(int level);
+/* The kernel (an RD_SIMD_* level) for blocks of p right-hand sides here
+ * (p = 8 or 16, AVX-512 first), or 0 where CHOLMOD's solve is faster. */
+int rd_super_kernel(int p);
+/* X <- L^{-1} X (sys RD_SOLVE_L), L^{-T} X (RD_SOLVE_LT) or (L L')^{-1} X
+ * (RD_SOLVE_A) in place, X row-major n x p (row i holds the p values of
+ * unknown i, in L's permuted order), with the given kernel; -1 (and X
+ * untouched) when the kernel does not serve p here. */
+int rd_super_solve(const rd_super *S, int kernel, int sys, int p, double *X);
 
 /* ---- inertia.c ------------------------------------------------------- */
 

@@ -108,8 +108,8 @@ done:
  * row j itself).  WZ (a constant 0 or 1): also Z = |A| |X| in the same
  * pass (the products and their rounding scales for the residual checks
  * of modes.c: one sweep over A and X for both). */
-#define RD_MM_RM_KERNEL(NAME, B, WZ)                                         \
-    static void NAME(const pz_sparse *A, const double *restrict X,           \
+#define RD_MM_RM_KERNEL(NAME, B, WZ, ATTR)                                   \
+    ATTR static void NAME(const pz_sparse *A, const double *restrict X,      \
                      double *restrict Y, double *restrict Z)                 \
     {                                                                        \
         for (int j = 0; j < A->n; j++) {                                     \
@@ -138,16 +138,36 @@ done:
                 for (int c = 0; c < (B); c++) Z[(size_t)j * (B) + c] += acz[c]; \
         }                                                                    \
     }
-RD_MM_RM_KERNEL(rd_mm_rm4, 4, 0)
-RD_MM_RM_KERNEL(rd_mm_rm8, 8, 0)
-RD_MM_RM_KERNEL(rd_mm_rm16, 16, 0)
-RD_MM_RM_KERNEL(rd_mm_rm24, 24, 0)
-RD_MM_RM_KERNEL(rd_mm_rm32, 32, 0)
-RD_MM_RM_KERNEL(rd_mm_rmz4, 4, 1)
-RD_MM_RM_KERNEL(rd_mm_rmz8, 8, 1)
-RD_MM_RM_KERNEL(rd_mm_rmz16, 16, 1)
-RD_MM_RM_KERNEL(rd_mm_rmz24, 24, 1)
-RD_MM_RM_KERNEL(rd_mm_rmz32, 32, 1)
+/* The ten widths (4 .. 32, without and with Z) for one instruction set:
+ * compiled for the baseline x86-64 (SSE2) and, where the compiler can
+ * target them, AVX2 + FMA and AVX-512, picked at run time
+ * (rd_simd_supported).  Measured on the 4.1e5-DOF funnel's M, one core:
+ * 8 vectors 0.052 s baseline, 0.034 s AVX2, 0.032 s AVX-512; 16 vectors
+ * 0.105, 0.090 and 0.055 s. */
+#define RD_MM_RM_SET(SUF, ATTR)                                              \
+    RD_MM_RM_KERNEL(rd_mm_rm4##SUF, 4, 0, ATTR)                              \
+    RD_MM_RM_KERNEL(rd_mm_rm8##SUF, 8, 0, ATTR)                              \
+    RD_MM_RM_KERNEL(rd_mm_rm16##SUF, 16, 0, ATTR)                            \
+    RD_MM_RM_KERNEL(rd_mm_rm24##SUF, 24, 0, ATTR)                            \
+    RD_MM_RM_KERNEL(rd_mm_rm32##SUF, 32, 0, ATTR)                            \
+    RD_MM_RM_KERNEL(rd_mm_rmz4##SUF, 4, 1, ATTR)                             \
+    RD_MM_RM_KERNEL(rd_mm_rmz8##SUF, 8, 1, ATTR)                             \
+    RD_MM_RM_KERNEL(rd_mm_rmz16##SUF, 16, 1, ATTR)                           \
+    RD_MM_RM_KERNEL(rd_mm_rmz24##SUF, 24, 1, ATTR)                           \
+    RD_MM_RM_KERNEL(rd_mm_rmz32##SUF, 32, 1, ATTR)                           \
+    static const rd_mm_kernel rd_mm_set##SUF[2][5] = {                       \
+        {rd_mm_rm4##SUF, rd_mm_rm8##SUF, rd_mm_rm16##SUF, rd_mm_rm24##SUF,   \
+         rd_mm_rm32##SUF},                                                   \
+        {rd_mm_rmz4##SUF, rd_mm_rmz8##SUF, rd_mm_rmz16##SUF,                 \
+         rd_mm_rmz24##SUF, rd_mm_rmz32##SUF}};
+
+typedef void (*rd_mm_kernel)(const pz_sparse *, const double *restrict,
+                             double *restrict, double *restrict);
+RD_MM_RM_SET(, )
+#ifdef RD_SIMD_X86
+RD_MM_RM_SET(_avx2, RD_SIMD_AVX2_ATTR)
+RD_MM_RM_SET(_avx512, RD_SIMD_AVX512_ATTR)
+#endif
 
 int rd_sparse_mm_width(int b)
 {
@@ -163,18 +183,18 @@ static void rd_sparse_mm_rmz(const pz_sparse *A, int b, const double *X,
 {
     memset(Y, 0, (size_t)A->m * (size_t)b * sizeof *Y);
     if (Z != NULL) memset(Z, 0, (size_t)A->m * (size_t)b * sizeof *Z);
-    switch (Z != NULL ? -b : b) {
-    case 4: rd_mm_rm4(A, X, Y, Z); return;
-    case 8: rd_mm_rm8(A, X, Y, Z); return;
-    case 16: rd_mm_rm16(A, X, Y, Z); return;
-    case 24: rd_mm_rm24(A, X, Y, Z); return;
-    case 32: rd_mm_rm32(A, X, Y, Z); return;
-    case -4: rd_mm_rmz4(A, X, Y, Z); return;
-    case -8: rd_mm_rmz8(A, X, Y, Z); return;
-    case -16: rd_mm_rmz16(A, X, Y, Z); return;
-    case -24: rd_mm_rmz24(A, X, Y, Z); return;
-    case -32: rd_mm_rmz32(A, X, Y, Z); return;
-    default: break;
+    {
+        const int w = b == 4 ? 0 : b == 8 ? 1 : b == 16 ? 2 : b == 24 ? 3
+                    : b == 32 ? 4 : -1;
+        const rd_mm_kernel(*set)[5] = rd_mm_set;
+#ifdef RD_SIMD_X86
+        if (rd_simd_supported(RD_SIMD_AVX512)) set = rd_mm_set_avx512;
+        else if (rd_simd_supported(RD_SIMD_AVX2)) set = rd_mm_set_avx2;
+#endif
+        if (w >= 0) {
+            set[Z != NULL][w](A, X, Y, Z);
+            return;
+        }
     }
     for (int j = 0; j < A->n; j++) {
         const double *xj = X + (size_t)j * (size_t)b;

@@ -15,7 +15,15 @@
  *     (Phi diag(theta) + Z B) against a solve with M Phi;
  *   - rd_factor_solve: nrhs = 1 to 50 right-hand sides at once (sliced
  *     into equal widths of at most 16 columns) against one column at a
- *     time; and the residual A x - b to 1e-12 of |A| |x| + |b|.
+ *     time; and the residual A x - b to 1e-12 of |A| |x| + |b|;
+ *   - supersolve.c's row-major block solves (8 and 16 right-hand sides,
+ *     each instruction set this CPU has; the others are reported as
+ *     skipped), the full solve and both half solves, against CHOLMOD's on
+ *     the same factor, on a 3-D grid Laplacian (separators of 90-110
+ *     columns: the kernels' blocks of 8 columns and their tails) and a
+ *     random sparse matrix.
+ * test_sparse_mm runs under each instruction-set cap (rd_simd_cap) this
+ * CPU supports: the baseline kernels, AVX2 and AVX-512.
  */
 #include <math.h>
 #include <stdlib.h>
@@ -87,9 +95,8 @@ static double *dense_of(const pz_sparse *A)
     return D;
 }
 
-static void test_sparse_mm(void **state)
+static void sparse_mm_check(pz_ctx *c)
 {
-    pz_ctx *c = *state;
     unsigned s = 12345u;
     const int n = 301, widths[] = {1, 3, 4, 5, 8, 13, 16, 24, 31, 32, 33, 50};
     pz_sparse *A = rand_spd(c, n, 6, &s);
@@ -131,6 +138,138 @@ static void test_sparse_mm(void **state)
     }
     free(D);
     pz_sparse_free(c, &A);
+}
+
+static void test_sparse_mm(void **state)
+{
+    pz_ctx *c = *state;
+    const int caps[] = {0, RD_SIMD_AVX2, RD_SIMD_AVX512};
+    int old = rd_simd_cap(0);
+    for (size_t k = 0; k < sizeof caps / sizeof caps[0]; k++) {
+        rd_simd_cap(caps[k]);
+        if (caps[k] > 0 && !rd_simd_supported(caps[k])) {
+            print_message("sparse_mm: level %d not on this CPU\n", caps[k]);
+            continue;
+        }
+        sparse_mm_check(c);
+    }
+    rd_simd_cap(old);
+}
+
+/* The 7-point Laplacian of an nx x ny x nz grid plus 0.01 I (lower CSC) */
+static pz_sparse *grid_spd(pz_ctx *c, int nx, int ny, int nz)
+{
+    const int n = nx * ny * nz;
+    pz_sparse *A = NULL;
+    int64_t q = 0;
+    assert_int_equal(pz_sparse_new(c, n, n, (int64_t)n * 4, 1, &A), PZ_OK);
+    for (int k = 0; k < nz; k++)
+        for (int j = 0; j < ny; j++)
+            for (int i = 0; i < nx; i++) {
+                const int col = i + nx * (j + ny * k);
+                A->p[col] = q;
+                A->i[q] = col;
+                A->x[q++] = 6.01;
+                if (i + 1 < nx) { A->i[q] = col + 1; A->x[q++] = -1.0; }
+                if (j + 1 < ny) { A->i[q] = col + nx; A->x[q++] = -1.0; }
+                if (k + 1 < nz) { A->i[q] = col + nx * ny; A->x[q++] = -1.0; }
+            }
+    A->p[n] = q;
+    return A;
+}
+
+/* rd_factor_solve and rd_factor_solve_rm through a kernel against
+ * CHOLMOD's solves on the same factor F of A */
+static int supersolve_check(pz_ctx *c, const pz_sparse *A, rd_factor *F,
+                            unsigned *s)
+{
+    const int n = A->n, levels[] = {RD_SIMD_AVX512, RD_SIMD_AVX2};
+    const int sys[] = {RD_SOLVE_L, RD_SOLVE_LT, RD_SOLVE_A};
+    int ran = 0;
+    rd_factor_set_kernel(F, 0);
+    assert_false(rd_factor_rm_served(F, 8));
+    for (size_t l = 0; l < 2; l++) {
+        if (!rd_simd_supported(levels[l])) {
+            print_message("supersolve: level %d not on this CPU\n", levels[l]);
+            continue;
+        }
+        for (int p = 8; p <= 16; p += 8) {
+            double *B = rand_mat(n, p, s);
+            double *X0 = malloc((size_t)n * (size_t)p * sizeof *X0);
+            double *X1 = malloc((size_t)n * (size_t)p * sizeof *X1);
+            double *W = malloc((size_t)n * (size_t)p * sizeof *W);
+            double *r = malloc((size_t)n * (size_t)p * sizeof *r);
+            double *ra = malloc((size_t)n * (size_t)p * sizeof *ra);
+            assert_true(X0 && X1 && W && r && ra);
+            /* the full solve, column-major in and out */
+            rd_factor_set_kernel(F, 0);
+            assert_int_equal(rd_factor_solve(F, B, X0, p), PZ_OK);
+            rd_factor_set_kernel(F, levels[l]);
+            assert_true(rd_factor_rm_served(F, p));
+            assert_false(rd_factor_rm_served(F, 4));
+            assert_int_equal(rd_factor_solve(F, B, X1, p), PZ_OK);
+            assert_int_equal(rd_sparse_mm(c, A, p, X1, NULL, r, ra), PZ_OK);
+            for (size_t q = 0; q < (size_t)n * (size_t)p; q++) {
+                assert_true(fabs(r[q] - B[q]) <= 1e-12 * (ra[q] + fabs(B[q])));
+                assert_true(fabs(X1[q] - X0[q]) <= 1e-12 * (fabs(X0[q]) + 1.0));
+            }
+            /* the half solves and the full one, row-major in L's order */
+            for (size_t t = 0; t < 3; t++) {
+                double err = 0.0, scale = 0.0;
+                rd_factor_set_kernel(F, 0);
+                assert_int_equal(rd_factor_solve_sys(F, sys[t] == RD_SOLVE_A
+                                                     ? RD_SOLVE_LT : sys[t],
+                                                     B, X0, p), PZ_OK);
+                if (sys[t] == RD_SOLVE_A) {          /* L^{-T} L^{-1} B */
+                    assert_int_equal(rd_factor_solve_sys(F, RD_SOLVE_L, B, X1,
+                                                         p), PZ_OK);
+                    assert_int_equal(rd_factor_solve_sys(F, RD_SOLVE_LT, X1,
+                                                         X0, p), PZ_OK);
+                }
+                for (int i = 0; i < n; i++)
+                    for (int k = 0; k < p; k++)
+                        W[(size_t)i * (size_t)p + (size_t)k] =
+                            B[(size_t)k * (size_t)n + (size_t)i];
+                rd_factor_set_kernel(F, levels[l]);
+                assert_int_equal(rd_factor_solve_rm(F, sys[t], W, p), PZ_OK);
+                for (int i = 0; i < n; i++)
+                    for (int k = 0; k < p; k++) {
+                        double x0 = X0[(size_t)k * (size_t)n + (size_t)i];
+                        double e = fabs(W[(size_t)i * (size_t)p + (size_t)k] - x0);
+                        if (e > err) err = e;
+                        if (fabs(x0) > scale) scale = fabs(x0);
+                    }
+                assert_true(err <= 1e-13 * scale);
+            }
+            free(B);
+            free(X0);
+            free(X1);
+            free(W);
+            free(r);
+            free(ra);
+            ran++;
+        }
+    }
+    rd_factor_set_kernel(F, -1);
+    return ran;
+}
+
+static void test_supersolve(void **state)
+{
+    pz_ctx *c = *state;
+    unsigned s = 4242u;
+    int ran = 0;
+    pz_sparse *A[2];
+    A[0] = grid_spd(c, 11, 10, 9);
+    A[1] = rand_spd(c, 700, 8, &s);
+    for (int m = 0; m < 2; m++) {
+        rd_factor *F = NULL;
+        assert_int_equal(rd_factor_new(c, A[m], &F, NULL), PZ_OK);
+        ran += supersolve_check(c, A[m], F, &s);
+        rd_factor_free(c, &F);
+        pz_sparse_free(c, &A[m]);
+    }
+    if (ran == 0) skip();          /* neither AVX-512 nor AVX2 here */
 }
 
 static void test_factor_slices(void **state)
@@ -323,6 +462,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_block_invariant, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_block_next, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_supersolve, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_factor_slices, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
