@@ -50,8 +50,9 @@ add_executable(piezoshell-mpi
 target_include_directories(piezoshell-mpi PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR} ${_rd} ${CMAKE_SOURCE_DIR}/reduce/include)
 target_compile_definitions(piezoshell-mpi PRIVATE _GNU_SOURCE)
+find_package(Threads REQUIRED)
 target_link_libraries(piezoshell-mpi PRIVATE pz_fe pz_core
   PkgConfig::SLEPC PkgConfig::PETSC MPI::MPI_C ZLIB::ZLIB SuiteSparse::CHOLMOD
-  LAPACKE::LAPACKE pz_warnings m)
+  LAPACKE::LAPACKE Threads::Threads pz_warnings m)
 set(PZ_MPI_BUILT ON PARENT_SCOPE)
 set(PZ_MPIEXEC ${PZ_MPIEXEC} PARENT_SCOPE)

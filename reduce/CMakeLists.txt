@@ -23,8 +23,10 @@ add_library(piezoshell::reduce ALIAS pz_reduce)
 target_include_directories(pz_reduce PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_definitions(pz_reduce PRIVATE _GNU_SOURCE)
+# Threads: supersolve.c's second thread in the block solves
+find_package(Threads REQUIRED)
 target_link_libraries(pz_reduce
-  PUBLIC pz_core
+  PUBLIC pz_core Threads::Threads
   PRIVATE pz_warnings SuiteSparse::CHOLMOD LAPACKE::LAPACKE Eigen3::Eigen
           Spectra::Spectra MUMPS::dmumps_seq)
 # cli/ links the stage (rd_stage) when this is set

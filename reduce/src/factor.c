@@ -17,6 +17,7 @@
  */
 #include <string.h>
 
+#include <cblas.h>
 #include <cholmod.h>
 
 #include "rd_internal.h"
@@ -35,6 +36,7 @@ struct rd_factor {
     int kernel;               /* rd_factor_set_kernel: -1 auto, 0 CHOLMOD   */
     double *W;                /* row-major block for supersolve.c (n x Wp)  */
     int Wp;                   /* its width                                  */
+    rd_super S;               /* L for supersolve.c, split for two threads  */
 };
 
 static int rd_cm_status(pz_ctx *c, const cholmod_common *cm, const char *what)
@@ -44,6 +46,8 @@ static int rd_cm_status(pz_ctx *c, const cholmod_common *cm, const char *what)
     return PZ_ERROR(c, PZ_ERR_INTERNAL, "%s: CHOLMOD status %d", what,
                     cm->status);
 }
+
+static int rd_factor_super_setup(rd_factor *F);
 
 static void rd_wrap(const pz_sparse *A, cholmod_sparse *S)
 {
@@ -159,6 +163,7 @@ int rd_factor_new(pz_ctx *c, const pz_sparse *A, rd_factor **Fout,
      * of exactly these sizes): CHOLMOD 3.0's solve2 does not survive a
      * failed allocation of its own workspace. */
     st = rd_factor_reserve(F, 1);
+    if (st == PZ_OK) st = rd_factor_super_setup(F);
     if (st != PZ_OK) goto done;
     if (!cholmod_l_allocate_work(0, 0, 0, &F->cm)) {
         st = rd_cm_status(c, &F->cm, "cholmod_l_allocate_work");
@@ -212,20 +217,64 @@ int rd_factor_rm_served(const rd_factor *F, int p)
 
 int rd_factor_solve_rm(rd_factor *F, int sys, double *X, int p)
 {
-    const cholmod_factor *L = F->L;
     int k = rd_factor_kernel(F, p);
-    rd_super S;
-
-    S.nsuper = (int64_t)L->nsuper;
-    S.super = (const int64_t *)L->super;
-    S.pi = (const int64_t *)L->pi;
-    S.px = (const int64_t *)L->px;
-    S.s = (const int64_t *)L->s;
-    S.x = (const double *)L->x;
-    if (k <= 0 || rd_super_solve(&S, k, sys, p, X) != 0)
+    if (k <= 0 || rd_super_solve(&F->S, k, sys, p, X) != 0)
         return PZ_ERROR(F->c, PZ_ERR_INTERNAL, "supersolve: no kernel serves"
                         " %d right-hand sides here", p);
     return PZ_OK;
+}
+
+/* supersolve.c's view of L, and its split for two threads when OpenBLAS
+ * runs more than one (the user's OPENBLAS_NUM_THREADS holds for both) */
+static int rd_factor_super_setup(rd_factor *F)
+{
+    const cholmod_factor *L = F->L;
+    rd_super *S = &F->S;
+    int st;
+    memset(S, 0, sizeof *S);
+    if (!L->is_super) return PZ_OK;
+    S->nsuper = (int64_t)L->nsuper;
+    S->super = (const int64_t *)L->super;
+    S->pi = (const int64_t *)L->pi;
+    S->px = (const int64_t *)L->px;
+    S->s = (const int64_t *)L->s;
+    S->x = (const double *)L->x;
+    S->top = S->nsuper;
+    S->threads = openblas_get_num_threads() >= 2 ? 2 : 1;
+    if (rd_super_kernel(8) == 0) return PZ_OK;
+    st = rd_super_plan(F->c, S, F->n);
+    if (st != PZ_OK || S->split == 0) return st;
+    S->Tp = 16;
+    S->T = (double *)pz_malloc(F->c, (size_t)(F->n - S->super[S->top]) *
+                               (size_t)S->Tp, sizeof *S->T);
+    if (S->T == NULL) return PZ_ERR_NOMEM;
+    {
+        double below = 0.0, first = 0.0, all = 0.0;
+        for (int64_t s = 0; s < S->nsuper; s++) {
+            double e = (double)(S->pi[s + 1] - S->pi[s]) *
+                       (double)(S->super[s + 1] - S->super[s]);
+            all += e;
+            if (s < S->top) below += e;
+            if (s < S->split) first += e;
+        }
+        pz_log(F->c, 2, "reduce: block solves on %d thread(s); the"
+               " supernodal tree splits %.0f%% / %.0f%% of L below a top"
+               " of %.0f%%", S->threads, 100.0 * first / all,
+               100.0 * (below - first) / all, 100.0 * (all - below) / all);
+    }
+    return PZ_OK;
+}
+
+int rd_factor_set_threads(rd_factor *F, int threads)
+{
+    int old = F->S.threads;
+    F->S.threads = threads;
+    return old;
+}
+
+int rd_factor_threads(const rd_factor *F)
+{
+    return F->S.threads >= 2 && F->S.split > 0 && F->S.T != NULL ? 2 : 1;
 }
 
 /* x = A^{-1} b by supersolve.c: b gathered into L's order and row-major,
@@ -321,6 +370,7 @@ void rd_factor_free(pz_ctx *c, rd_factor **F)
         cholmod_l_free_dense(&(*F)->Y, &(*F)->cm);
         cholmod_l_free_dense(&(*F)->E, &(*F)->cm);
         pz_free(c, (*F)->W);
+        pz_free(c, (*F)->S.T);
         cholmod_l_free_factor(&(*F)->L, &(*F)->cm);
         cholmod_l_finish(&(*F)->cm);
     }

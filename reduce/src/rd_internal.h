@@ -111,6 +111,11 @@ void rd_factor_free(pz_ctx *c, rd_factor **F);
  * kernel where it serves (for tests and benchmarks).  Returns the previous
  * setting. */
 int rd_factor_set_kernel(rd_factor *F, int kernel);
+/* The threads of the kernels' block solves: 2 (the default when OpenBLAS
+ * runs 2 or more) or 1; returns the previous setting.  rd_factor_threads:
+ * what the solves will use (1 also when L's tree has no split). */
+int rd_factor_set_threads(rd_factor *F, int threads);
+int rd_factor_threads(const rd_factor *F);
 /* 1 if blocks of p right-hand sides go to a supersolve.c kernel (then
  * rd_factor_solve_rm serves them), else 0. */
 int rd_factor_rm_served(const rd_factor *F, int p);
@@ -129,7 +134,20 @@ typedef struct rd_super {
     int64_t nsuper;
     const int64_t *super, *pi, *px, *s;
     const double *x;
+    /* two threads (rd_super_plan): supernodes [0, split) on one, [split,
+     * top) on the other (disjoint subtrees), [top, nsuper) the chain above
+     * them; T: the second thread's updates of the chain's rows, Tp
+     * right-hand sides wide.  threads < 2 or split = 0: one thread. */
+    int64_t top, split;
+    int threads, Tp;
+    double *T;
 } rd_super;
+/* The split of the supernodal tree for two threads: below the chain of
+ * single children from the root, the subtrees of its first branching
+ * supernode in two parts of about equal entries of L (top and split set;
+ * split = 0 when the tree is a chain or not postordered).  n: the order
+ * of L.  PZ_ERR_NOMEM. */
+int rd_super_plan(pz_ctx *c, rd_super *S, int64_t n);
 /* The instruction sets with kernels of their own (supersolve.c, and the
  * sparse products of shifted.c), compiled where GCC or Clang target
  * x86-64 and chosen at run time: 1 if this CPU (and this build) has

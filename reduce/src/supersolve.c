@@ -22,6 +22,9 @@
  * s[pi[s] .. pi[s+1]-1], the first of them its own columns in order; its
  * values are the dense column-major block x[px[s] ..], nsrow x nscol.
  */
+#include <math.h>
+#include <pthread.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "rd_internal.h"
@@ -56,7 +59,8 @@ typedef double rd_v4 __attribute__((vector_size(32), aligned(8), may_alias));
             }                                                               \
         }                                                                   \
         for (int64_t i = j0 + (JW); i < nsrow; i++) {                       \
-            double *xi = X + ri[i] * (P);                                   \
+            double *xi = ri[i] < lim ? X + ri[i] * (P)                      \
+                                     : T + (ri[i] - lim) * (P);             \
             const double *ai = A + j0 * nsrow + i;                          \
             _Pragma("GCC unroll 4")                                         \
             for (int v = 0; v < (P) / (W); v++) {                           \
@@ -105,11 +109,15 @@ typedef double rd_v4 __attribute__((vector_size(32), aligned(8), may_alias));
 /* The pair of passes for P right-hand sides in vectors of W doubles (type
  * VT), JB columns of L at a time (JB * P / W vectors in registers: 16 of
  * the 32 AVX-512 registers, 8 of the 16 AVX2 ones), the last nscol % JB
- * columns of a supernode one by one. */
+ * columns of a supernode one by one, over the supernodes s0 .. s1-1.
+ * Forward, the updates of rows from lim on go to T (row r to T + (r -
+ * lim) P) instead of X: a second thread's share of the top rows. */
 #define RD_SUPER_PASSES(SUF, ATTR, VT, W, P, JB)                            \
-    ATTR static void rd_lsolve_##SUF(const rd_super *S, double *X)          \
+    ATTR static void rd_lsolve_##SUF(const rd_super *S, double *X,          \
+                                     int64_t s0, int64_t s1, int64_t lim,   \
+                                     double *T)                             \
     {                                                                       \
-        for (int64_t s = 0; s < S->nsuper; s++) {                           \
+        for (int64_t s = s0; s < s1; s++) {                                 \
             const int64_t k1 = S->super[s], nscol = S->super[s + 1] - k1;   \
             const int64_t nsrow = S->pi[s + 1] - S->pi[s];                  \
             const int64_t *ri = S->s + S->pi[s];                            \
@@ -119,9 +127,10 @@ typedef double rd_v4 __attribute__((vector_size(32), aligned(8), may_alias));
             for (; j0 < nscol; j0++) RD_FWD_COLS(VT, W, P, 1);              \
         }                                                                   \
     }                                                                       \
-    ATTR static void rd_ltsolve_##SUF(const rd_super *S, double *X)         \
+    ATTR static void rd_ltsolve_##SUF(const rd_super *S, double *X,         \
+                                      int64_t s0, int64_t s1)               \
     {                                                                       \
-        for (int64_t s = S->nsuper - 1; s >= 0; s--) {                      \
+        for (int64_t s = s1 - 1; s >= s0; s--) {                            \
             const int64_t k1 = S->super[s], nscol = S->super[s + 1] - k1;   \
             const int64_t nsrow = S->pi[s + 1] - S->pi[s];                  \
             const int64_t *ri = S->s + S->pi[s];                            \
@@ -186,12 +195,78 @@ int rd_super_kernel(int p)
     return 0;
 }
 
+typedef void (*rd_fwd_fn)(const rd_super *, double *, int64_t, int64_t,
+                          int64_t, double *);
+typedef void (*rd_bwd_fn)(const rd_super *, double *, int64_t, int64_t);
+
+/* The second thread's half of a pass: the subtrees [s0, s1) */
+typedef struct rd_super_job {
+    const rd_super *S;
+    double *X, *T;
+    int64_t s0, s1, lim;
+    rd_fwd_fn fwd;
+    rd_bwd_fn bwd;
+} rd_super_job;
+
+static void *rd_super_job_run(void *arg)
+{
+    const rd_super_job *j = (const rd_super_job *)arg;
+    if (j->fwd != NULL) j->fwd(j->S, j->X, j->s0, j->s1, j->lim, j->T);
+    else j->bwd(j->S, j->X, j->s0, j->s1);
+    return NULL;
+}
+
+/* One pass on two threads (the calling one and one more): the subtrees
+ * [0, split) here, [split, top) there, then (forward) the top [top,
+ * nsuper) here; backward the top first.  The forward pass of the second
+ * thread adds its updates of the top's rows into S->T (zeroed first),
+ * which go into X after the join: so no row is written by both, and the
+ * sums are the same whatever the timing (the order of the additions is
+ * fixed).  0, or -1 if the thread could not be started (nothing done). */
+static int rd_super_pass2(const rd_super *S, double *X, int p, rd_fwd_fn fwd,
+                          rd_bwd_fn bwd)
+{
+    const int64_t nsup = S->nsuper, top = S->top, lim = S->super[top];
+    const int64_t ntop = S->super[nsup] - lim;
+    rd_super_job job;
+    pthread_t th;
+
+    job.S = S;
+    job.X = X;
+    job.T = S->T;
+    job.s0 = S->split;
+    job.s1 = top;
+    job.lim = lim;
+    job.fwd = fwd;
+    job.bwd = bwd;
+    if (fwd != NULL) {
+        memset(S->T, 0, (size_t)ntop * (size_t)p * sizeof *S->T);
+        if (pthread_create(&th, NULL, rd_super_job_run, &job) != 0) return -1;
+        fwd(S, X, 0, S->split, INT64_MAX, NULL);
+        pthread_join(th, NULL);
+        for (int64_t q = 0; q < ntop * p; q++) X[lim * p + q] += S->T[q];
+        fwd(S, X, top, nsup, INT64_MAX, NULL);
+    } else {
+        bwd(S, X, top, nsup);
+        if (pthread_create(&th, NULL, rd_super_job_run, &job) != 0) {
+            bwd(S, X, 0, top);
+            return 0;
+        }
+        bwd(S, X, 0, S->split);
+        pthread_join(th, NULL);
+    }
+    return 0;
+}
+
 int rd_super_solve(const rd_super *S, int kernel, int sys, int p, double *X)
 {
     if ((p != 8 && p != 16) || !rd_simd_supported(kernel)) return -1;
 #ifdef RD_SIMD_X86
     {
-        void (*fwd)(const rd_super *, double *), (*bwd)(const rd_super *, double *);
+        rd_fwd_fn fwd;
+        rd_bwd_fn bwd;
+        const int two = S->threads >= 2 && S->T != NULL && p <= S->Tp &&
+                        S->split > 0 && S->split < S->top;
         if (kernel == RD_SIMD_AVX512) {
             fwd = p == 8 ? rd_lsolve_avx512_8 : rd_lsolve_avx512_16;
             bwd = p == 8 ? rd_ltsolve_avx512_8 : rd_ltsolve_avx512_16;
@@ -199,8 +274,11 @@ int rd_super_solve(const rd_super *S, int kernel, int sys, int p, double *X)
             fwd = p == 8 ? rd_lsolve_avx2_8 : rd_lsolve_avx2_16;
             bwd = p == 8 ? rd_ltsolve_avx2_8 : rd_ltsolve_avx2_16;
         }
-        if (sys != RD_SOLVE_LT) fwd(S, X);
-        if (sys != RD_SOLVE_L) bwd(S, X);
+        if (sys != RD_SOLVE_LT &&
+            (!two || rd_super_pass2(S, X, p, fwd, NULL) != 0))
+            fwd(S, X, 0, S->nsuper, INT64_MAX, NULL);
+        if (sys != RD_SOLVE_L && (!two || rd_super_pass2(S, X, p, NULL, bwd) != 0))
+            bwd(S, X, 0, S->nsuper);
     }
 #else
     (void)S;
@@ -208,4 +286,82 @@ int rd_super_solve(const rd_super *S, int kernel, int sys, int p, double *X)
     (void)X;
 #endif
     return 0;
+}
+
+int rd_super_plan(pz_ctx *c, rd_super *S, int64_t n)
+{
+    const int64_t ns = S->nsuper;
+    int64_t *parent = NULL, *first = NULL, *nch = NULL, *col = NULL;
+    int64_t b = -1, nroot = 0;
+    int st = PZ_OK;
+
+    S->top = ns;
+    S->split = 0;
+    if (ns < 3) return PZ_OK;
+    parent = (int64_t *)pz_malloc(c, (size_t)ns, sizeof *parent);
+    first = (int64_t *)pz_malloc(c, (size_t)ns, sizeof *first);
+    nch = (int64_t *)pz_calloc(c, (size_t)ns, sizeof *nch);
+    col = (int64_t *)pz_malloc(c, (size_t)n, sizeof *col);
+    if (parent == NULL || first == NULL || nch == NULL || col == NULL) {
+        st = PZ_ERR_NOMEM;
+        goto done;
+    }
+    for (int64_t s = 0; s < ns; s++)
+        for (int64_t k = S->super[s]; k < S->super[s + 1]; k++) col[k] = s;
+    /* the supernodal tree: the parent holds the first row below the
+     * diagonal block */
+    for (int64_t s = 0; s < ns; s++) {
+        const int64_t nscol = S->super[s + 1] - S->super[s];
+        const int64_t nsrow = S->pi[s + 1] - S->pi[s];
+        parent[s] = nsrow > nscol ? col[S->s[S->pi[s] + nscol]] : -1;
+        first[s] = s;
+    }
+    for (int64_t s = 0; s < ns; s++) {
+        if (parent[s] < 0) { nroot++; b = s; continue; }
+        if (parent[s] <= s) goto done;           /* not topological: no split */
+        nch[parent[s]]++;
+        if (first[s] < first[parent[s]]) first[parent[s]] = first[s];
+    }
+    /* postordered: every subtree is the range [first[s], s] */
+    {
+        int64_t *size = col;                       /* n >= ns: reuse col */
+        for (int64_t s = 0; s < ns; s++) size[s] = 1;
+        for (int64_t s = 0; s < ns; s++)
+            if (parent[s] >= 0) size[parent[s]] += size[s];
+        for (int64_t s = 0; s < ns; s++)
+            if (size[s] != s - first[s] + 1) goto done;
+    }
+    /* down the chain of single children from the one root, to the first
+     * supernode with two or more: its subtrees split between the threads,
+     * the chain is the top */
+    if (nroot != 1) goto done;
+    while (nch[b] == 1) b--;                /* in postorder the child is b-1 */
+    if (nch[b] < 2) goto done;
+    {
+        /* the children of b in order; their subtrees tile [0, b).  The
+         * split at the child boundary nearest half of L's entries */
+        double tot = 0.0, acc = 0.0, best = HUGE_VAL;
+        for (int64_t s = 0; s < b; s++)
+            tot += (double)(S->pi[s + 1] - S->pi[s]) *
+                   (double)(S->super[s + 1] - S->super[s]);
+        for (int64_t s = 0; s < b; s++) {
+            acc += (double)(S->pi[s + 1] - S->pi[s]) *
+                   (double)(S->super[s + 1] - S->super[s]);
+            if (parent[s] == b && s + 1 < b && fabs(2.0 * acc - tot) < best) {
+                best = fabs(2.0 * acc - tot);
+                S->split = s + 1;
+            }
+        }
+        S->top = b;
+    }
+done:
+    pz_free(c, parent);
+    pz_free(c, first);
+    pz_free(c, nch);
+    pz_free(c, col);
+    if (st != PZ_OK || S->split == 0) {
+        S->top = ns;
+        S->split = 0;
+    }
+    return st;
 }

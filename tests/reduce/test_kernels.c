@@ -21,7 +21,8 @@
  *     skipped), the full solve and both half solves, against CHOLMOD's on
  *     the same factor, on a 3-D grid Laplacian (separators of 90-110
  *     columns: the kernels' blocks of 8 columns and their tails) and a
- *     random sparse matrix.
+ *     random sparse matrix, on one thread and on two (the grid's tree
+ *     split below its top separator, rd_super_plan).
  * test_sparse_mm runs under each instruction-set cap (rd_simd_cap) this
  * CPU supports: the baseline kernels, AVX2 and AVX-512.
  */
@@ -181,13 +182,14 @@ static pz_sparse *grid_spd(pz_ctx *c, int nx, int ny, int nz)
 /* rd_factor_solve and rd_factor_solve_rm through a kernel against
  * CHOLMOD's solves on the same factor F of A */
 static int supersolve_check(pz_ctx *c, const pz_sparse *A, rd_factor *F,
-                            unsigned *s)
+                            unsigned *s, int threads)
 {
     const int n = A->n, levels[] = {RD_SIMD_AVX512, RD_SIMD_AVX2};
     const int sys[] = {RD_SOLVE_L, RD_SOLVE_LT, RD_SOLVE_A};
     int ran = 0;
     rd_factor_set_kernel(F, 0);
     assert_false(rd_factor_rm_served(F, 8));
+    rd_factor_set_threads(F, threads);
     for (size_t l = 0; l < 2; l++) {
         if (!rd_simd_supported(levels[l])) {
             print_message("supersolve: level %d not on this CPU\n", levels[l]);
@@ -265,7 +267,14 @@ static void test_supersolve(void **state)
     for (int m = 0; m < 2; m++) {
         rd_factor *F = NULL;
         assert_int_equal(rd_factor_new(c, A[m], &F, NULL), PZ_OK);
-        ran += supersolve_check(c, A[m], F, &s);
+        for (int t = 1; t <= 2; t++) {
+            rd_factor_set_threads(F, t);
+            /* the grid's tree splits below its top separator (where a
+             * kernel exists to split for) */
+            if (m == 0 && rd_super_kernel(8) != 0)
+                assert_int_equal(rd_factor_threads(F), t);
+            ran += supersolve_check(c, A[m], F, &s, t);
+        }
         rd_factor_free(c, &F);
         pz_sparse_free(c, &A[m]);
     }
