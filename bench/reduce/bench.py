@@ -268,12 +268,15 @@ def write_md(path, rows):
     import platform
     lines = ["# reduce benchmark: block shift-invert Lanczos against single-vector Spectra and scipy eigsh", "",
              f"Machine: {platform.processor() or platform.machine()}, "
-             f"{os.cpu_count()} cores; OPENBLAS/OMP threads: "
-             f"{os.environ.get('OPENBLAS_NUM_THREADS', '2')}. "
+             f"{os.cpu_count()} cores; OPENBLAS/OMP threads: 1 where the "
+             "model does not say '2 threads' (scripts/bench.sh sets them; "
+             f"the last run here had {os.environ.get('OPENBLAS_NUM_THREADS', '2')}). "
              "Written by bench/reduce/bench.py (same K, M, sigma, run after "
              "run). Ours: `rd_modes_compute` with its default, block "
              "Lanczos (reduce/src/block.c) in blocks of p on the CHOLMOD "
-             "supernodal LL' of K - sigma M, then one inverse-iteration "
+             "supernodal LL' of K - sigma M (block solves by "
+             "reduce/src/supersolve.c's kernels on that L, on two threads "
+             "when OpenBLAS has two: the '2 threads' rows), then one inverse-iteration "
              "polish, Rayleigh-Ritz, the MUMPS inertia count and all checks. "
              "Single: the same with block = 0, Spectra's single-vector "
              "SymEigsSolver on the same factor and operator (the issue's "
