@@ -3,8 +3,9 @@
  * side), one pass over L forward and one backward.
  *
  * Why not cholmod_l_solve2: for a block, CHOLMOD gathers each supernode's
- * rows and calls dtrsm and dgemm on them; OpenBLAS packs the supernode's
- * block of L for every such call, so L is read about twice per pass.  Here
+ * rows and calls dtrsm and dgemm on them, and a block of 8 costs 2.1
+ * single solves (measured below; GEMM's packing of the supernode's block
+ * of L, a second sweep over it, is the likely reason, not measured).  Here
  * each entry of L is read once and applied to all p values of its row in
  * SIMD registers, JB columns of L at a time, so that a row of X is loaded
  * and stored once per JB columns.  Measured on the 4.1e5-DOF funnel (L
