@@ -23,6 +23,8 @@
  *     columns: the kernels' blocks of 8 columns and their tails) and a
  *     random sparse matrix, on one thread and on two (the grid's tree
  *     split below its top separator, rd_super_plan).
+ *   - rd_block_run in blocks of 8 through the kernels' row-major operator
+ *     (one thread and two) against CHOLMOD's column-major one.
  * test_sparse_mm runs under each instruction-set cap (rd_simd_cap) this
  * CPU supports: the baseline kernels, AVX2 and AVX-512.
  */
@@ -256,6 +258,67 @@ static int supersolve_check(pz_ctx *c, const pz_sparse *A, rd_factor *F,
     return ran;
 }
 
+/* rd_block_run in blocks of 8 through the row-major operator (the kernels
+ * of supersolve.c, on one thread and on two) and through CHOLMOD's
+ * column-major solves: the same 12 eigenvalues to 1e-12 and the same
+ * Ritz vectors up to sign to 1e-9 (both converged to tol 1e-12) */
+static void test_block_paths(void **state)
+{
+    pz_ctx *c = *state;
+    unsigned s = 99u;
+    const int n = 900, nev = 12;
+    pz_sparse *K = grid_spd(c, 10, 10, 9), *M = rand_spd(c, n, 3, &s);
+    rd_factor *F = NULL;
+    double lam0[12], lam1[12];
+    pz_mat *V0 = NULL;
+    int ran = 0;
+    assert_int_equal(rd_factor_new(c, K, &F, NULL), PZ_OK);
+    for (int path = 0; path < 3; path++) {
+        rd_lanczos_in in;
+        pz_mat *V = NULL;
+        double *lam = path == 0 ? lam0 : lam1, tsol = 0.0;
+        int nconv = 0;
+        long nops = 0;
+        rd_factor_set_kernel(F, path == 0 ? 0 : -1);
+        rd_factor_set_threads(F, path == 2 ? 2 : 1);
+        if (path > 0 && !rd_factor_rm_served(F, 8)) {
+            print_message("block_paths: no kernel on this CPU\n");
+            break;
+        }
+        memset(&in, 0, sizeof in);
+        in.F = F;
+        in.M = M;
+        in.nev = nev;
+        in.ncv = 40;
+        in.tol = 1e-12;
+        in.maxit = 200;
+        in.block = 8;
+        assert_int_equal(rd_block_run(c, &in, lam, &V, &nconv, &nops, &tsol,
+                                      NULL), PZ_OK);
+        assert_int_equal(nconv, nev);
+        if (path == 0) {
+            V0 = V;
+            continue;
+        }
+        ran++;
+        for (int j = 0; j < nev; j++) {
+            double dot = 0.0, e = 0.0;
+            assert_true(fabs(lam1[j] - lam0[j]) <= 1e-12 * fabs(lam0[j]));
+            for (int i = 0; i < n; i++) dot += PZ_AT(V, i, j) * PZ_AT(V0, i, j);
+            for (int i = 0; i < n; i++)
+                e = fmax(e, fabs(PZ_AT(V, i, j) - (dot < 0 ? -1.0 : 1.0) *
+                                 PZ_AT(V0, i, j)));
+            assert_true(e <= 1e-9);
+        }
+        pz_mat_free(c, &V);
+    }
+    pz_mat_free(c, &V0);
+    rd_factor_free(c, &F);
+    pz_sparse_free(c, &K);
+    pz_sparse_free(c, &M);
+    if (ran == 0) skip();
+}
+
 static void test_supersolve(void **state)
 {
     pz_ctx *c = *state;
@@ -471,6 +534,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_block_invariant, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_block_next, pz_test_ctx_setup,
+                                        pz_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_block_paths, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_supersolve, pz_test_ctx_setup,
                                         pz_test_ctx_teardown),
