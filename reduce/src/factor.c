@@ -251,8 +251,7 @@ static int rd_factor_super_setup(rd_factor *F)
     {
         double below = 0.0, first = 0.0, all = 0.0;
         for (int64_t s = 0; s < S->nsuper; s++) {
-            double e = (double)(S->pi[s + 1] - S->pi[s]) *
-                       (double)(S->super[s + 1] - S->super[s]);
+            double e = rd_super_entries(S, s);
             all += e;
             if (s < S->top) below += e;
             if (s < S->split) first += e;

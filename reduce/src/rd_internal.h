@@ -148,6 +148,12 @@ typedef struct rd_super {
  * split = 0 when the tree is a chain or not postordered).  n: the order
  * of L.  PZ_ERR_NOMEM. */
 int rd_super_plan(pz_ctx *c, rd_super *S, int64_t n);
+/* The stored entries of supernode s (its dense nsrow x nscol block). */
+static inline double rd_super_entries(const rd_super *S, int64_t s)
+{
+    return (double)(S->pi[s + 1] - S->pi[s]) *
+           (double)(S->super[s + 1] - S->super[s]);
+}
 /* The instruction sets with kernels of their own (supersolve.c, and the
  * sparse products of shifted.c), compiled where GCC or Clang target
  * x86-64 and chosen at run time: 1 if this CPU (and this build) has
@@ -164,6 +170,8 @@ int rd_simd_supported(int level);
  * CHOLMOD only), so that tests reach every variant.  Returns the previous
  * cap.  Not thread-safe: a process-wide setting. */
 int rd_simd_cap(int level);
+/* The highest level this CPU has under the cap (AVX-512 first), or 0. */
+int rd_simd_best(void);
 /* The kernel (an RD_SIMD_* level) for blocks of p right-hand sides here
  * (p = 8 or 16, AVX-512 first), or 0 where CHOLMOD's solve is faster. */
 int rd_super_kernel(int p);

@@ -188,8 +188,9 @@ static void rd_sparse_mm_rmz(const pz_sparse *A, int b, const double *X,
                     : b == 32 ? 4 : -1;
         const rd_mm_kernel(*set)[5] = rd_mm_set;
 #ifdef RD_SIMD_X86
-        if (rd_simd_supported(RD_SIMD_AVX512)) set = rd_mm_set_avx512;
-        else if (rd_simd_supported(RD_SIMD_AVX2)) set = rd_mm_set_avx2;
+        const int best = rd_simd_best();
+        if (best == RD_SIMD_AVX512) set = rd_mm_set_avx512;
+        else if (best == RD_SIMD_AVX2) set = rd_mm_set_avx2;
 #endif
         if (w >= 0) {
             set[Z != NULL][w](A, X, Y, Z);

@@ -188,12 +188,16 @@ int rd_simd_supported(int level)
 
 #endif
 
-int rd_super_kernel(int p)
+int rd_simd_best(void)
 {
-    if (p != 8 && p != 16) return 0;
     if (rd_simd_supported(RD_SIMD_AVX512)) return RD_SIMD_AVX512;
     if (rd_simd_supported(RD_SIMD_AVX2)) return RD_SIMD_AVX2;
     return 0;
+}
+
+int rd_super_kernel(int p)
+{
+    return p == 8 || p == 16 ? rd_simd_best() : 0;
 }
 
 typedef void (*rd_fwd_fn)(const rd_super *, double *, int64_t, int64_t,
@@ -223,9 +227,10 @@ static void *rd_super_job_run(void *arg)
  * thread adds its updates of the top's rows into S->T (zeroed first),
  * which go into X after the join: so no row is written by both, and the
  * sums are the same whatever the timing (the order of the additions is
- * fixed).  0, or -1 if the thread could not be started (nothing done). */
-static int rd_super_pass2(const rd_super *S, double *X, int p, rd_fwd_fn fwd,
-                          rd_bwd_fn bwd)
+ * fixed).  Where the thread cannot be started, the calling one does its
+ * share too. */
+static void rd_super_pass2(const rd_super *S, double *X, int p,
+                           rd_fwd_fn fwd, rd_bwd_fn bwd)
 {
     const int64_t nsup = S->nsuper, top = S->top, lim = S->super[top];
     const int64_t ntop = S->super[nsup] - lim;
@@ -242,7 +247,10 @@ static int rd_super_pass2(const rd_super *S, double *X, int p, rd_fwd_fn fwd,
     job.bwd = bwd;
     if (fwd != NULL) {
         memset(S->T, 0, (size_t)ntop * (size_t)p * sizeof *S->T);
-        if (pthread_create(&th, NULL, rd_super_job_run, &job) != 0) return -1;
+        if (pthread_create(&th, NULL, rd_super_job_run, &job) != 0) {
+            fwd(S, X, 0, nsup, INT64_MAX, NULL);
+            return;
+        }
         fwd(S, X, 0, S->split, INT64_MAX, NULL);
         pthread_join(th, NULL);
         for (int64_t q = 0; q < ntop * p; q++) X[lim * p + q] += S->T[q];
@@ -251,12 +259,11 @@ static int rd_super_pass2(const rd_super *S, double *X, int p, rd_fwd_fn fwd,
         bwd(S, X, top, nsup);
         if (pthread_create(&th, NULL, rd_super_job_run, &job) != 0) {
             bwd(S, X, 0, top);
-            return 0;
+            return;
         }
         bwd(S, X, 0, S->split);
         pthread_join(th, NULL);
     }
-    return 0;
 }
 
 int rd_super_solve(const rd_super *S, int kernel, int sys, int p, double *X)
@@ -275,11 +282,14 @@ int rd_super_solve(const rd_super *S, int kernel, int sys, int p, double *X)
             fwd = p == 8 ? rd_lsolve_avx2_8 : rd_lsolve_avx2_16;
             bwd = p == 8 ? rd_ltsolve_avx2_8 : rd_ltsolve_avx2_16;
         }
-        if (sys != RD_SOLVE_LT &&
-            (!two || rd_super_pass2(S, X, p, fwd, NULL) != 0))
-            fwd(S, X, 0, S->nsuper, INT64_MAX, NULL);
-        if (sys != RD_SOLVE_L && (!two || rd_super_pass2(S, X, p, NULL, bwd) != 0))
-            bwd(S, X, 0, S->nsuper);
+        if (sys != RD_SOLVE_LT) {
+            if (two) rd_super_pass2(S, X, p, fwd, NULL);
+            else fwd(S, X, 0, S->nsuper, INT64_MAX, NULL);
+        }
+        if (sys != RD_SOLVE_L) {
+            if (two) rd_super_pass2(S, X, p, NULL, bwd);
+            else bwd(S, X, 0, S->nsuper);
+        }
     }
 #else
     (void)S;
@@ -342,12 +352,9 @@ int rd_super_plan(pz_ctx *c, rd_super *S, int64_t n)
         /* the children of b in order; their subtrees tile [0, b).  The
          * split at the child boundary nearest half of L's entries */
         double tot = 0.0, acc = 0.0, best = HUGE_VAL;
-        for (int64_t s = 0; s < b; s++)
-            tot += (double)(S->pi[s + 1] - S->pi[s]) *
-                   (double)(S->super[s + 1] - S->super[s]);
+        for (int64_t s = 0; s < b; s++) tot += rd_super_entries(S, s);
         for (int64_t s = 0; s < b; s++) {
-            acc += (double)(S->pi[s + 1] - S->pi[s]) *
-                   (double)(S->super[s + 1] - S->super[s]);
+            acc += rd_super_entries(S, s);
             if (parent[s] == b && s + 1 < b && fabs(2.0 * acc - tot) < best) {
                 best = fabs(2.0 * acc - tot);
                 S->split = s + 1;
